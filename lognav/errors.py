@@ -1,0 +1,21 @@
+"""Exceptions that name what was wrong and what to do about it."""
+
+
+class LognavError(Exception):
+    """Base class of the package's own errors."""
+
+
+class SceneError(LognavError, ValueError):
+    """A scene that cannot be used (no rooms, no navigable area, malformed file...)."""
+
+
+class SceneFormatError(SceneError):
+    """A scene file that does not follow its format; the message names the file and the field."""
+
+    def __init__(self, path, field: str, problem: str):
+        self.path, self.field, self.problem = str(path), field, problem
+        super().__init__(f"{path}: field {field!r}: {problem}")
+
+
+class PoseError(LognavError, ValueError):
+    """A robot or camera pose that is not usable in the scene (inside an obstacle, outside the house)."""

@@ -1,0 +1,287 @@
+"""Ground-truth navigable grid and geodesic distances.
+
+The grid covers the scene's rooms at ``resolution`` metres per cell. A cell is an *obstacle* when
+any geometry other than floor and ceiling lies in the agent's height band ``[floor_clearance,
+agent_height]`` above it; found in two passes over the labelled mesh, so it works for any mesh
+(ours or a user's):
+
+* vertical rays cast down from ``agent_height`` find horizontal surfaces in the band (seats,
+  table tops, beds);
+* horizontal sections of the mesh at several heights in the band find vertical surfaces
+  (walls, legs, cabinet sides).
+
+*Traversable* cells are free cells inside a room polygon whose centre is farther than
+``agent_radius`` from any obstacle or from outside the rooms. Geodesic distances use
+scikit-image's :class:`~skimage.graph.MCP_Geometric` (minimum-cost paths with diagonal and knight
+moves, cost = Euclidean step length), so they are within ~3% of the continuous geodesic.
+
+Grid frame: cell ``(row, col)`` has its centre at ``origin + ((col + 0.5) * res, (row + 0.5) * res)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+from scipy import ndimage
+
+from ..categories import STRUCTURE_CLASSES
+from ..errors import PoseError, SceneError
+from ..scenes.geometry import LabelledMesh, scene_mesh
+from ..scenes.model import Scene
+
+# One direction of each undirected move: 4 unit/diagonal moves and 4 knight moves.
+_HALF_OFFSETS = ((0, 1), (1, 0), (1, 1), (1, -1), (1, 2), (2, 1), (2, -1), (1, -2))
+
+
+@dataclass(frozen=True)
+class AgentConfig:
+    """The embodiment (habitat ObjectNav agent)."""
+
+    radius: float = 0.18
+    """Agent radius [m]."""
+    height: float = 0.88
+    """Agent height [m]; geometry above it does not block."""
+    floor_clearance: float = 0.05
+    """Geometry lower than this above the floor (rugs, thresholds) does not block [m]."""
+
+
+class NavGrid:
+    """Navigable grid of a scene.
+
+    Parameters
+    ----------
+    scene : Scene
+        Gives the room polygons (the navigable floor) and, unless ``mesh`` is given, the geometry.
+    resolution : float
+        Cell size [m]; 0.05 or finer.
+    agent : AgentConfig
+    mesh : LabelledMesh, optional
+        Geometry to use instead of the scene's own (a user's mesh).
+    """
+
+    def __init__(self, scene: Scene, resolution: float = 0.05, agent: AgentConfig | None = None,
+                 mesh: LabelledMesh | None = None):
+        if resolution > 0.05 + 1e-9:
+            raise ValueError(f"resolution {resolution} m is coarser than the 0.05 m the metrics need")
+        scene.validate()
+        self.scene = scene
+        self.resolution = float(resolution)
+        self.agent = agent or AgentConfig()
+        self.mesh = mesh if mesh is not None else scene_mesh(scene, ceiling=False)
+        lo, hi = scene.bounds()
+        margin = 0.5
+        self.origin = lo - margin
+        self.shape = tuple(int(np.ceil(v)) for v in ((hi[1] - lo[1] + 2 * margin) / self.resolution,
+                                                         (hi[0] - lo[0] + 2 * margin) / self.resolution))
+        self.inside = self._rasterize_rooms()
+        self.obstacle = self._rasterize_obstacles()
+        free = self.inside & ~self.obstacle
+        clearance = ndimage.distance_transform_edt(free) * self.resolution
+        self.clearance = clearance
+        """(rows, cols) float: distance from each cell centre to the nearest blocked cell [m]."""
+        self.traversable = clearance > self.agent.radius
+        """(rows, cols) bool: cells where the agent's centre may be."""
+        if not self.traversable.any():
+            raise SceneError(
+                f"scene {scene.name!r} has no navigable area for an agent of radius {self.agent.radius} m "
+                "(rooms too small or filled by obstacles)"
+            )
+
+    # -- frames ---------------------------------------------------------------------------------
+    def to_cell(self, xy) -> tuple[int, int]:
+        """(row, col) of the cell containing the 2D world point ``xy`` [m]."""
+        col = int(np.floor((xy[0] - self.origin[0]) / self.resolution))
+        row = int(np.floor((xy[1] - self.origin[1]) / self.resolution))
+        return row, col
+
+    def to_world(self, cells) -> np.ndarray:
+        """(n, 2) float [m]: world centres of ``cells`` given as (n, 2) int ``(row, col)``."""
+        cells = np.asarray(cells).reshape(-1, 2)
+        return self.origin + (cells[:, ::-1] + 0.5) * self.resolution
+
+    def cell_centers(self) -> tuple[np.ndarray, np.ndarray]:
+        """World x and y of every cell centre, each (rows, cols) float [m]."""
+        rows, cols = self.shape
+        xs = self.origin[0] + (np.arange(cols) + 0.5) * self.resolution
+        ys = self.origin[1] + (np.arange(rows) + 0.5) * self.resolution
+        return np.meshgrid(xs, ys)
+
+    def in_grid(self, cell) -> bool:
+        return 0 <= cell[0] < self.shape[0] and 0 <= cell[1] < self.shape[1]
+
+    def is_traversable(self, xy) -> bool:
+        """Whether the agent's centre may be at ``xy`` [m]."""
+        cell = self.to_cell(xy)
+        return self.in_grid(cell) and bool(self.traversable[cell])
+
+    # -- rasterisation --------------------------------------------------------------------------
+    def _rasterize_rooms(self) -> np.ndarray:
+        from skimage.draw import polygon as fill_polygon
+
+        inside = np.zeros(self.shape, bool)
+        for room in self.scene.rooms:
+            rc = (room.polygon - self.origin) / self.resolution - 0.5
+            rr, cc = fill_polygon(rc[:, 1], rc[:, 0], self.shape)
+            inside[rr, cc] = True
+        return inside
+
+    def _rasterize_obstacles(self) -> np.ndarray:
+        import open3d as o3d
+        import trimesh
+        from skimage.draw import line
+
+        agent = self.agent
+        solid = ~np.isin(self.mesh.face_semantic, [STRUCTURE_CLASSES["floor"], STRUCTURE_CLASSES["ceiling"]])
+        mesh = self.mesh.select(solid)
+        obstacle = np.zeros(self.shape, bool)
+        if len(mesh.faces) == 0:
+            return obstacle
+        # horizontal surfaces: first hit of a downward ray from the band top
+        raycaster = o3d.t.geometry.RaycastingScene()
+        raycaster.add_triangles(o3d.core.Tensor(mesh.vertices.astype(np.float32)), o3d.core.Tensor(mesh.faces.astype(np.uint32)))
+        xs, ys = self.cell_centers()
+        origins = np.stack([xs, ys, np.full_like(xs, agent.height)], -1).reshape(-1, 3)
+        rays = np.concatenate([origins, np.tile([0.0, 0.0, -1.0], (len(origins), 1))], 1).astype(np.float32)
+        t_hit = self._raycaster_cast(raycaster, rays)
+        hit_z = agent.height - t_hit
+        obstacle |= (np.isfinite(t_hit) & (hit_z > agent.floor_clearance)).reshape(self.shape)
+        # vertical surfaces: sections of the mesh at several heights in the band
+        tm = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False)
+        heights = np.arange(agent.floor_clearance + 0.02, agent.height, 0.1)
+        lines, to_3d, _ = trimesh.intersections.mesh_multiplane(tm, (0, 0, 0), (0, 0, 1), heights)
+        for segs, transform in zip(lines, to_3d):
+            if len(segs) == 0:
+                continue
+            pts = np.concatenate([segs.reshape(-1, 2), np.zeros((segs.size // 2, 1)), np.ones((segs.size // 2, 1))], 1)
+            xy = (pts @ transform.T)[:, :2].reshape(-1, 2, 2)
+            rc = (xy - self.origin) / self.resolution - 0.5
+            for (c0, r0), (c1, r1) in np.round(rc).astype(int):
+                rr, cc = line(r0, c0, r1, c1)
+                keep = (rr >= 0) & (rr < self.shape[0]) & (cc >= 0) & (cc < self.shape[1])
+                obstacle[rr[keep], cc[keep]] = True
+        return obstacle
+
+    @staticmethod
+    def _raycaster_cast(raycaster, rays: np.ndarray) -> np.ndarray:
+        import open3d as o3d
+
+        return raycaster.cast_rays(o3d.core.Tensor(rays))["t_hit"].numpy()
+
+    # -- geodesics ------------------------------------------------------------------------------
+    @cached_property
+    def _graph(self):
+        from scipy.sparse import coo_matrix
+
+        rows, cols = self.shape
+        t = self.traversable
+        index = np.arange(rows * cols).reshape(rows, cols)
+        src, dst, weight = [], [], []
+        for dr, dc in _HALF_OFFSETS:
+            r0, r1 = max(0, -dr), rows - max(0, dr)
+            c0, c1 = max(0, -dc), cols - max(0, dc)
+            ok = t[r0:r1, c0:c1] & t[r0 + dr:r1 + dr, c0 + dc:c1 + dc]
+            if abs(dr) + abs(dc) == 3:  # knight move: the two cells it sweeps must be free too
+                sr, sc = (dr // 2, dc) if abs(dr) == 2 else (dr, dc // 2)
+                ok &= t[r0 + sr:r1 + sr, c0 + sc:c1 + sc]
+                sr, sc = (dr - dr // 2, 0) if abs(dr) == 2 else (0, dc - dc // 2)
+                ok &= t[r0 + sr:r1 + sr, c0 + sc:c1 + sc]
+            elif abs(dr) + abs(dc) == 2:  # diagonal: no corner cutting
+                ok &= t[r0 + dr:r1 + dr, c0:c1] & t[r0:r1, c0 + dc:c1 + dc]
+            a = index[r0:r1, c0:c1][ok]
+            src.append(a)
+            dst.append(a + dr * cols + dc)
+            weight.append(np.full(a.size, np.hypot(dr, dc) * self.resolution))
+        src, dst, weight = (np.concatenate(v) for v in (src, dst, weight))
+        n = rows * cols
+        return coo_matrix((weight, (src, dst)), shape=(n, n)).tocsr()
+
+    def _dijkstra(self, seeds, return_predecessors=False):
+        from scipy.sparse.csgraph import dijkstra
+
+        seeds = [tuple(c) for c in np.asarray(seeds).reshape(-1, 2) if self.in_grid(c) and self.traversable[tuple(c)]]
+        if not seeds:
+            dist = np.full(self.shape, np.inf)
+            return (dist, None) if return_predecessors else dist
+        flat = [r * self.shape[1] + c for r, c in seeds]
+        out = dijkstra(self._graph, directed=False, indices=flat, min_only=True,
+                       return_predecessors=return_predecessors)
+        if return_predecessors:
+            dist, pred, _ = out
+            return dist.reshape(self.shape), pred
+        return out.reshape(self.shape)
+
+    def distance_field(self, seeds) -> np.ndarray:
+        """Geodesic distance from the nearest seed to every cell [m] (inf where unreachable).
+
+        Parameters
+        ----------
+        seeds : (n, 2) int
+            ``(row, col)`` cells; non-traversable ones are ignored.
+
+        Returns
+        -------
+        (rows, cols) float [m]
+        """
+        return self._dijkstra(seeds)
+
+    def geodesic_distance(self, a, b) -> float:
+        """Geodesic distance between 2D points ``a`` and ``b`` [m]; inf if not connected."""
+        self.check_position(a, "start")
+        self.check_position(b, "goal")
+        return float(self.distance_field([self.to_cell(a)])[self.to_cell(b)])
+
+    def shortest_path(self, a, b) -> np.ndarray:
+        """(n, 2) float [m]: a shortest traversable polyline from ``a`` to ``b`` through cell centres.
+
+        Raises
+        ------
+        PoseError
+            If either end is not traversable or they are not connected.
+        """
+        self.check_position(a, "start")
+        self.check_position(b, "goal")
+        _, pred = self._dijkstra([self.to_cell(a)], return_predecessors=True)
+        rows, cols = self.shape
+        start = self.to_cell(a)[0] * cols + self.to_cell(a)[1]
+        node = self.to_cell(b)[0] * cols + self.to_cell(b)[1]
+        chain = [node]
+        while node != start:
+            node = pred[node]
+            if node < 0:
+                raise PoseError(f"no traversable path from {tuple(np.round(a, 2))} to {tuple(np.round(b, 2))}")
+            chain.append(node)
+        chain = np.array(chain[::-1])
+        return self.to_world(np.stack([chain // cols, chain % cols], 1))
+
+    @cached_property
+    def largest_component(self) -> np.ndarray:
+        """(rows, cols) bool: the largest 8-connected traversable region."""
+        labels, n = ndimage.label(self.traversable, structure=np.ones((3, 3)))
+        sizes = np.bincount(labels.ravel())
+        sizes[0] = 0
+        return labels == int(np.argmax(sizes))
+
+    def check_position(self, xy, what: str = "position") -> None:
+        """Raise :class:`PoseError` unless the agent may stand at ``xy``."""
+        xy = np.asarray(xy, dtype=float).reshape(-1)[:2]
+        if self.scene.room_at(xy) is None:
+            raise PoseError(f"{what} ({xy[0]:.2f}, {xy[1]:.2f}) m is outside every room of {self.scene.name!r}")
+        if not self.is_traversable(xy):
+            raise PoseError(
+                f"{what} ({xy[0]:.2f}, {xy[1]:.2f}) m is inside an obstacle or closer than the agent radius "
+                f"{self.agent.radius} m to one; pick a traversable point (NavGrid.sample_positions)"
+            )
+
+    def sample_positions(self, n: int, rng: np.random.Generator, component_only: bool = True) -> np.ndarray:
+        """(n, 2) float [m]: uniformly drawn traversable points (cell centres)."""
+        mask = self.largest_component if component_only else self.traversable
+        cells = np.argwhere(mask)
+        picks = cells[rng.choice(len(cells), size=n, replace=len(cells) < n)]
+        return self.to_world(picks)
+
+    @property
+    def navigable_area(self) -> float:
+        """Area of the largest traversable component [m^2]."""
+        return float(self.largest_component.sum() * self.resolution**2)
