@@ -1,0 +1,807 @@
+"""Import ProcTHOR / AI2-THOR house JSON files as :class:`~lognav.scenes.model.Scene` objects.
+
+The importer reads a house file unmodified (``rooms``, ``walls``, ``doors``, ``windows`` and nested
+``objects``) and converts it to the package's scene model.
+
+Frames and conventions
+----------------------
+THOR (Unity) is left-handed with ``y`` up; positions are metres. A THOR point ``(x, y, z)`` becomes
+the world point ``(x, z, y)``: world ``x`` = THOR ``x``, world ``y`` = THOR ``z``, world ``z`` = THOR
+``y`` (height). Swapping two axes turns the left-handed frame into a right-handed one, so this is a
+proper rotation-free relabelling and the floor stays at ``z = 0`` (THOR ``y = 0``).
+
+A THOR yaw ``theta`` (degrees about ``+y``) becomes ``yaw = -radians(theta)`` about ``+z`` with **no
+offset**: THOR assets face their local ``+z`` (chairs face their table, dressers face away from the
+wall they stand against, checked on the shipped houses), which points to THOR ``(sin theta, cos
+theta)`` on the floor; our object front ``+y`` at ``yaw`` points to ``(-sin yaw, cos yaw)``, the same
+direction. The asset's local ``x`` (its width) maps to our local ``x``.
+
+Walls
+    Every interior wall is stored once per room plus ``wall|exterior|...`` back faces. Copies with the
+    same centre-line segment (within 1 cm, either direction) become one :class:`Wall` of thickness
+    :data:`WALL_THICKNESS`; ``metadata["wall_aliases"]`` maps every dropped id to the kept one.
+Doors
+    A door's ``holePolygon`` ``x`` is the distance along ``wall0`` from that wall polygon's first
+    point (as ProcTHOR's generator measures it). The opening's end points are put in the world and
+    projected on the kept wall, so holes are right whichever way the kept copy runs.
+Windows
+    Not cut into walls (they do not matter for navigation); listed in ``metadata["windows"]``.
+Objects
+    Object sizes are not stored by THOR, so :data:`ASSET_TABLE` maps asset-type prefixes to a
+    category and a default size; anything else is skipped and counted in
+    ``metadata["skipped_assets"]``. See :func:`load_procthor` for placement.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import zlib
+from collections import Counter
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import shapely
+from shapely.geometry import LineString, Point, Polygon
+from shapely.geometry.polygon import orient
+from shapely.ops import nearest_points
+
+from ..categories import ROOM_TYPES
+from ..errors import SceneFormatError
+from .model import Door, Room, Scene, SceneObject, Wall
+from .palette import draw_color
+
+__all__ = [
+    "ASSET_TABLE",
+    "AssetType",
+    "ROOM_TYPE_MAP",
+    "WALL_THICKNESS",
+    "asset_type",
+    "asset_category",
+    "load_procthor",
+    "scene_from_procthor",
+    "procthor_dir",
+    "procthor_houses",
+]
+
+WALL_THICKNESS = 0.1
+"""Thickness [m] given to imported walls (THOR walls are zero-thickness planes)."""
+
+SAME_WALL_TOL = 0.01
+"""Two wall copies are the same wall when both end points agree within this distance [m]."""
+
+HOLE_ON_WALL_TOL = 0.05
+"""How far [m] a door opening may run past its wall's ends before the file counts as malformed."""
+
+FLOOR_SNAP = 0.05
+"""A bottom face lower than this [m] above the floor is put on the floor."""
+
+MAX_SHIFT = 0.3
+"""Largest move [m] of an object's footprint to get it clear of the walls."""
+
+MIN_SHRINK = 0.5
+"""An object's width and depth are never shrunk below this fraction of the table size."""
+
+FOOT = 0.3048
+"""Metres per foot (countertop asset names give their size in feet)."""
+
+
+# -- the per-type table ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class AssetType:
+    """How one family of THOR assets is imported.
+
+    Attributes
+    ----------
+    prefix : str
+        Start of the ``assetId`` as THOR writes it (e.g. ``"Dining_Table"``). Matching ignores case,
+        underscores and other non-alphanumerics (``DiningTable`` and ``Dining_Table`` are the same),
+        and the longest matching prefix wins (``TV_Stand`` before ``TV``).
+    category : str or None
+        One of :data:`lognav.categories.OBJECT_CATEGORIES`; ``None`` marks a family that is skipped
+        on purpose although a shorter prefix would map it (``Dog_Bed`` is not a ``Bed``).
+    size : (3,) float or None
+        Default ``(width, depth, height)`` [m] in the object frame (width along the asset's local
+        ``x``, depth along its front axis).
+    on_floor : bool
+        A top-level instance stands on the floor (bottom at ``z = 0``). False for wall-mountable
+        types (TVs), whose bottom is derived from THOR's centre height instead.
+    support_size : (3,) float or None
+        Size used when the object stands on another object (table-top plants are smaller).
+    sized_by_name : bool
+        The asset name carries its footprint in feet (``Countertop_L_8x10``); see :func:`asset_size`.
+    """
+
+    prefix: str
+    category: str | None
+    size: tuple | None = None
+    on_floor: bool = True
+    support_size: tuple | None = None
+    sized_by_name: bool = False
+
+    @property
+    def key(self) -> str:
+        """The normalised prefix used for matching."""
+        return _norm(self.prefix)
+
+
+_PLANT = (0.4, 0.4, 0.8)
+_TABLE_PLANT = (0.3, 0.3, 0.5)  # plants on furniture are ~0.5 m tall in the shipped houses
+_TV = (1.0, 0.1, 0.6)
+
+ASSET_TABLE: tuple[AssetType, ...] = (
+    # chair: dining and office chairs, armchairs (MP3D files armchairs under chair)
+    AssetType("Chair", "chair", (0.45, 0.5, 0.9)),
+    AssetType("Office_Chair", "chair", (0.6, 0.6, 1.0)),
+    AssetType("RoboTHOR_chair", "chair", (0.45, 0.5, 0.8)),
+    AssetType("RoboTHOR_office_chair", "chair", (0.6, 0.6, 1.0)),
+    AssetType("ArmChair", "chair", (0.8, 0.8, 0.9)),
+    AssetType("RoboTHOR_armchair", "chair", (0.8, 0.8, 0.9)),
+    # couch
+    AssetType("Sofa", "couch", (2.0, 0.9, 0.85)),
+    AssetType("RoboTHOR_sofa", "couch", (2.0, 0.9, 0.85)),
+    # potted plant
+    AssetType("HousePlant", "potted plant", _PLANT, support_size=_TABLE_PLANT),
+    AssetType("RoboTHOR_houseplant", "potted plant", _PLANT, support_size=_TABLE_PLANT),
+    # tv: top-level TVs in ProcTHOR hang on walls (centres 1.1-2.1 m high)
+    AssetType("Television", "tv", _TV, on_floor=False),
+    AssetType("TV", "tv", _TV, on_floor=False),
+    # bed: the box height includes the headboard (THOR bed boxes are 0.65-1.6 m tall, median 0.87)
+    AssetType("Bed", "bed", (1.6, 2.1, 0.9)),
+    AssetType("RoboTHOR_bed", "bed", (1.6, 2.1, 0.9)),
+    AssetType("RoboTHOR_hemnes_day_bed", "bed", (0.9, 2.0, 0.9)),  # IKEA HEMNES day-bed, a bed
+    AssetType("Dog_Bed", None),
+    # toilet
+    AssetType("Toilet", "toilet", (0.4, 0.7, 0.8)),
+    AssetType("Toilet_Paper", None),
+    # sink: bathroom pedestal / vanity sinks; SinkBasin is the bowl set into a counter
+    AssetType("Sink", "sink", (0.55, 0.45, 0.9)),
+    AssetType("SinkBasin", "sink", (0.5, 0.4, 0.2), on_floor=False),
+    # table
+    AssetType("Dining_Table", "table", (1.6, 0.9, 0.75)),
+    AssetType("Coffee_Table", "table", (1.1, 0.6, 0.45)),
+    AssetType("Side_Table", "table", (0.5, 0.5, 0.6)),
+    AssetType("Desk", "table", (1.2, 0.6, 0.75)),
+    AssetType("Desk_Lamp", None),
+    AssetType("RoboTHOR_dining", "table", (1.6, 0.9, 0.75)),
+    AssetType("RoboTHOR_coffee_table", "table", (1.1, 0.6, 0.45)),
+    AssetType("RoboTHOR_desk", "table", (1.2, 0.6, 0.75)),
+    AssetType("RoboTHOR_desk_lamp", None),
+    AssetType("RoboTHOR_side", "table", (0.5, 0.5, 0.55)),
+    # cabinet: dressers, fridges, counters, TV stands, cabinets
+    AssetType("Dresser", "cabinet", (1.0, 0.5, 0.9)),
+    AssetType("RoboTHOR_dresser", "cabinet", (1.0, 0.5, 0.9)),
+    AssetType("Fridge", "cabinet", (0.8, 0.75, 1.8)),
+    AssetType("CounterTop", "cabinet", (1.2, 0.65, 0.9), sized_by_name=True),
+    AssetType("TV_Stand", "cabinet", (1.2, 0.45, 0.55)),
+    AssetType("Cabinet", "cabinet", (0.8, 0.5, 0.9)),
+    # shelf
+    AssetType("Shelving_Unit", "shelf", (0.9, 0.4, 1.8)),
+    AssetType("Shelving", "shelf", (0.9, 0.4, 1.8)),
+    AssetType("RoboTHOR_hemnes", "shelf", (0.9, 0.4, 1.9)),  # HEMNES bookcases; the day-bed is above
+    # stools stay out: MP3D (whose categories the goals follow) keeps stools apart from chairs
+    AssetType("Stool", None),
+)
+"""Asset-type prefix -> category and default size; see :class:`AssetType` for the fields.
+
+Everything not matched here (books, phones, cups, laptops, pillows, lamps, bins, wall pictures...)
+is skipped. Sizes are typical real furniture sizes, checked against the THOR centre heights of the
+ten shipped houses (for a floor-standing asset twice the centre height is its real height).
+"""
+
+
+def _norm(text: str) -> str:
+    return re.sub(r"[^a-z0-9]", "", text.lower())
+
+
+_TABLE_BY_LENGTH = sorted(ASSET_TABLE, key=lambda a: len(a.key), reverse=True)
+
+
+def asset_type(asset_id: str) -> AssetType | None:
+    """The :data:`ASSET_TABLE` entry whose prefix matches ``asset_id`` (longest first), or None."""
+    key = _norm(asset_id)
+    for entry in _TABLE_BY_LENGTH:
+        if key.startswith(entry.key):
+            return entry
+    return None
+
+
+def asset_category(asset_id: str) -> str | None:
+    """The object category an asset is imported as, or None when it is skipped."""
+    entry = asset_type(asset_id)
+    return None if entry is None else entry.category
+
+
+_COUNTER_NAME = re.compile(r"_([A-Za-z])_(\d+(?:\.\d+)?)x(\d+(?:\.\d+)?)$")
+
+
+def asset_size(asset_id: str, entry: AssetType, on_support: bool = False):
+    """Footprint and height for one asset.
+
+    Parameters
+    ----------
+    asset_id : str
+    entry : AssetType
+        Its table entry (with a category).
+    on_support : bool
+        It stands on another imported object.
+
+    Returns
+    -------
+    size : (3,) float [m]
+        ``(width, depth, height)``.
+    back_offset : float [m]
+        How far the box centre lies behind THOR's centre along the object's local ``-y``.
+
+    Notes
+    -----
+    Countertops are named ``Countertop_<shape>_<W>x<D>`` with the bounding box in feet (``I_4x2`` is
+    1.22 m x 0.61 m; the boxes built this way sit flush with the kitchen walls). ``I`` counters get
+    that box. ``L`` and ``C`` counters are a run along the wall plus one or two arms; one box cannot
+    describe them and the full bounding box would wall off the floor inside the corner, so they get
+    the back run only (``W`` x 2 ft, pushed to the back of the bounding box).
+    """
+    size = entry.support_size if (on_support and entry.support_size) else entry.size
+    size = tuple(float(v) for v in size)
+    back = 0.0
+    if entry.sized_by_name:
+        m = _COUNTER_NAME.search(asset_id)
+        if m:
+            shape, w_ft, d_ft = m.group(1).upper(), float(m.group(2)), float(m.group(3))
+            if w_ft > 0 and d_ft > 0:
+                width, depth = w_ft * FOOT, d_ft * FOOT
+                if shape != "I" and depth > 2 * FOOT:
+                    back = (depth - 2 * FOOT) / 2
+                    depth = 2 * FOOT
+                size = (width, depth, size[2])
+    return size, back
+
+
+# -- room types ------------------------------------------------------------------------------------
+
+ROOM_TYPE_MAP: dict[str, str] = {
+    "bedroom": "bedroom",
+    "bathroom": "bathroom",
+    "kitchen": "kitchen",
+    "livingroom": "living room",
+    "diningroom": "dining room",
+    "office": "office",
+    "homeoffice": "office",
+    "study": "office",
+    "hallway": "hallway",
+    "hall": "hallway",
+    "corridor": "hallway",
+}
+"""THOR ``roomType`` (compared lower-case without separators) -> :data:`lognav.categories.ROOM_TYPES`."""
+
+
+# -- where the houses are --------------------------------------------------------------------------
+
+
+def procthor_dir() -> Path:
+    """Folder of the shipped ProcTHOR houses.
+
+    ``$LOGNAV_PROCTHOR_DIR`` if set, else ``<repo root>/../shared/data/procthor``. Nothing is copied
+    into the repository.
+    """
+    env = os.environ.get("LOGNAV_PROCTHOR_DIR")
+    if env:
+        return Path(env).expanduser()
+    return Path(__file__).resolve().parents[2].parent / "shared" / "data" / "procthor"
+
+
+def procthor_houses() -> list[Path]:
+    """The shipped house files ``house_<n>.json``, sorted by ``n``.
+
+    Raises
+    ------
+    FileNotFoundError
+        The folder (see :func:`procthor_dir`) does not exist or holds no house file.
+    """
+    folder = procthor_dir()
+    if not folder.is_dir():
+        raise FileNotFoundError(
+            f"ProcTHOR house folder {folder} does not exist; set LOGNAV_PROCTHOR_DIR to the folder "
+            "holding house_0.json ... house_9.json"
+        )
+
+    def index(p: Path):
+        m = re.search(r"(\d+)$", p.stem)
+        return (int(m.group(1)) if m else -1, p.name)
+
+    houses = sorted(folder.glob("house_*.json"), key=index)
+    if not houses:
+        raise FileNotFoundError(f"no house_*.json files in {folder} (LOGNAV_PROCTHOR_DIR)")
+    return houses
+
+
+# -- checked access to the JSON ----------------------------------------------------------------------
+
+
+class _Reader:
+    """Type-checked field access; every failure is a :class:`SceneFormatError` naming the field."""
+
+    def __init__(self, source):
+        self.source = str(source)
+
+    def fail(self, field: str, problem: str):
+        raise SceneFormatError(self.source, field, problem)
+
+    def obj(self, value, field: str) -> dict:
+        if not isinstance(value, dict):
+            self.fail(field, f"expected a JSON object, got {type(value).__name__}")
+        return value
+
+    def get(self, d: dict, key: str, field: str, kind, default=..., what: str | None = None):
+        path = f"{field}.{key}" if field else key
+        if key not in d or (d[key] is None and default is not ...):
+            if default is ...:
+                self.fail(path, "missing")
+            return default
+        value = d[key]
+        if kind is float:
+            return self.number(value, path)
+        if not isinstance(value, kind) or isinstance(value, bool) and kind is not bool:
+            name = what or (kind.__name__ if isinstance(kind, type) else "/".join(k.__name__ for k in kind))
+            self.fail(path, f"expected {name}, got {type(value).__name__}")
+        return value
+
+    def number(self, value, field: str) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            self.fail(field, f"expected a number, got {type(value).__name__}")
+        if not math.isfinite(value):
+            self.fail(field, f"expected a finite number, got {value!r}")
+        return float(value)
+
+    def point(self, value, field: str, keys=("x", "y", "z")) -> tuple:
+        value = self.obj(value, field)
+        return tuple(self.get(value, k, field, float) for k in keys)
+
+    def points(self, d: dict, key: str, field: str, keys, min_len: int) -> list[tuple]:
+        items = self.get(d, key, field, list, what="a list of points")
+        path = f"{field}.{key}"
+        if len(items) < min_len:
+            self.fail(path, f"needs at least {min_len} points, got {len(items)}")
+        return [self.point(p, f"{path}[{i}]", keys) for i, p in enumerate(items)]
+
+
+# -- geometry helpers ------------------------------------------------------------------------------
+
+
+def _rot(yaw: float) -> np.ndarray:
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s], [s, c]])
+
+
+def _box_corners(center, yaw, w, d) -> np.ndarray:
+    """(4, 2) float: footprint corners of a box (same convention as SceneObject.footprint)."""
+    local = np.array([[-w / 2, -d / 2], [w / 2, -d / 2], [w / 2, d / 2], [-w / 2, d / 2]])
+    return local @ _rot(yaw).T + np.asarray(center, dtype=float)
+
+
+def _reach(poly: Polygon, center, direction, far: float = 1e3) -> float:
+    """Distance [m] from ``center`` (inside ``poly``) to its boundary along ``direction``."""
+    c = np.asarray(center, dtype=float)
+    hit = poly.boundary.intersection(LineString([c, c + far * np.asarray(direction)]))
+    pts = shapely.get_coordinates(hit)
+    if len(pts) == 0:
+        return 0.0
+    dist = np.linalg.norm(pts - c, axis=1)
+    dist = dist[dist > 1e-9]
+    return float(dist.min()) if len(dist) else 0.0
+
+
+def _shift_grid(radius: float, step: float = 0.01) -> np.ndarray:
+    """(n, 2) float: candidate moves [m] within ``radius``, smallest first."""
+    k = int(round(radius / step))
+    g = np.arange(-k, k + 1) * step
+    grid = np.stack(np.meshgrid(g, g, indexing="ij"), -1).reshape(-1, 2)
+    norms = np.linalg.norm(grid, axis=1)
+    keep = norms <= radius + 1e-9
+    grid, norms = grid[keep], norms[keep]
+    return grid[np.lexsort((grid[:, 1], grid[:, 0], norms))]
+
+
+_SHIFTS = _shift_grid(MAX_SHIFT)
+
+
+def _first_fit(usable, center, yaw, w, d):
+    """The smallest move that puts the box inside ``usable``, or None."""
+    corners = _box_corners(center, yaw, w, d)
+    coords = corners[None, :, :] + _SHIFTS[:, None, :]
+    boxes = shapely.polygons(coords)
+    ok = shapely.covers(usable, boxes)
+    idx = np.flatnonzero(ok)
+    return None if len(idx) == 0 else _SHIFTS[idx[0]]
+
+
+@dataclass
+class _Fit:
+    center: np.ndarray
+    width: float
+    depth: float
+    adjusted: bool
+    fitted: bool
+
+
+def _fit_in_room(room_poly: Polygon, usable, center, yaw, w, d) -> _Fit:
+    """Put a footprint inside a room, clear of the walls.
+
+    THOR's centre is the real box centre and THOR walls have no thickness, so a default size that
+    overflows the room polygon means the real object is smaller: shrink first (keeping the centre)
+    to fit the room polygon, then move a little to clear our walls' half thickness (objects flush
+    with a THOR wall overlap our 0.1 m walls by up to 5 cm).
+    """
+    c = np.asarray(center, dtype=float)
+    if usable.covers(Polygon(_box_corners(c, yaw, w, d))):
+        return _Fit(c, w, d, False, True)
+    w0, d0 = w, d
+    if room_poly.contains(Point(c)):
+        ux, uy = _rot(yaw)[:, 0], _rot(yaw)[:, 1]
+        half_w = min(_reach(room_poly, c, ux), _reach(room_poly, c, -ux))
+        half_d = min(_reach(room_poly, c, uy), _reach(room_poly, c, -uy))
+        w = max(min(w, 2 * half_w), MIN_SHRINK * w0)
+        d = max(min(d, 2 * half_d), MIN_SHRINK * d0)
+    for scale in (1.0, 0.85, 0.7, 0.55):
+        ws, ds = max(w * scale, MIN_SHRINK * w0), max(d * scale, MIN_SHRINK * d0)
+        shift = _first_fit(usable, c, yaw, ws, ds)
+        if shift is not None:
+            return _Fit(c + shift, ws, ds, True, True)
+    # nothing fits: smallest size, centre pulled into the usable area
+    ws, ds = MIN_SHRINK * w0, MIN_SHRINK * d0
+    if not usable.contains(Point(c)):
+        q = nearest_points(usable, Point(c))[0]
+        c = np.array([q.x, q.y])
+    return _Fit(c, ws, ds, True, False)
+
+
+def _clamp_on_parent(center, yaw, w, d, parent: SceneObject) -> np.ndarray:
+    """Move a child's centre so its footprint lies on its parent's top (as far as it can)."""
+    R = _rot(parent.yaw)
+    local = R.T @ (np.asarray(center) - parent.position[:2])
+    delta = yaw - parent.yaw
+    cx, sx = abs(math.cos(delta)), abs(math.sin(delta))
+    half = np.array([cx * w / 2 + sx * d / 2, sx * w / 2 + cx * d / 2])
+    room = np.maximum(parent.size[:2] / 2 - half, 0.0)
+    local = np.clip(local, -room, room)
+    return parent.position[:2] + R @ local
+
+
+def _wrap(angle: float) -> float:
+    return float((angle + math.pi) % (2 * math.pi) - math.pi)
+
+
+def _thor_yaw(theta_deg: float) -> float:
+    """Our yaw [rad] for a THOR yaw [deg]; snaps float noise (89.9999...) to the exact right angle."""
+    q = round(theta_deg / 90.0) * 90.0
+    if abs(theta_deg - q) < 1e-3:
+        theta_deg = q
+    return _wrap(-math.radians(theta_deg))
+
+
+# -- the importer ----------------------------------------------------------------------------------
+
+
+@dataclass
+class _RawWall:
+    wall_id: str
+    start: np.ndarray
+    end: np.ndarray
+    height: float
+    exterior: bool
+
+
+def load_procthor(path, name: str | None = None) -> Scene:
+    """Read a ProcTHOR house JSON file as a scene.
+
+    Parameters
+    ----------
+    path : str or Path
+        A ProcTHOR / AI2-THOR house file (read, never modified).
+    name : str, optional
+        Scene name; defaults to the file stem (``house_3``). It also seeds the objects' colours.
+
+    Returns
+    -------
+    Scene
+        Validated; world frame z-up, metres, radians (see the module docstring for the mapping).
+        ``metadata`` holds ``format="procthor"``, ``source`` (the path), ``skipped_assets``
+        (asset type -> count), ``wall_aliases``, ``windows``, ``agent_start`` and counts of
+        objects whose footprint was adjusted.
+
+    Raises
+    ------
+    SceneFormatError
+        Malformed file; the message names the file and the field (``doors[1].wall0``).
+    """
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise SceneFormatError(path, "<file>", f"not valid JSON ({exc})") from exc
+    except UnicodeDecodeError as exc:
+        raise SceneFormatError(path, "<file>", f"not a UTF-8 text file ({exc})") from exc
+    return scene_from_procthor(data, name=name if name is not None else path.stem, source=path)
+
+
+def scene_from_procthor(data: dict, name: str, source="<dict>") -> Scene:
+    """Convert an already parsed ProcTHOR house dict; ``source`` names it in errors and metadata.
+
+    Object placement
+    ----------------
+    * Category and default size from :data:`ASSET_TABLE`; unmatched assets are skipped but their
+      children are still imported.
+    * Footprint centre = THOR ``(x, z)``; yaw = ``-radians(rotation.y)``.
+    * Bottom height: on the floor for top-level objects of floor-standing types (THOR's centre
+      height is half the *real* height, so ``y - h/2`` with our default height would leave beds and
+      dressers floating); for wall-mounted types and children of skipped objects
+      ``z = max(0, y - h/2)``; a child of an imported object stands on the top of its parent's box
+      (``parent`` = that object's instance id) and is moved onto the parent's footprint if needed.
+    * The footprint is fitted inside its room clear of the walls (see ``_fit_in_room``).
+    * ``instance_id`` 1..N in file order (a parent before its children); ``room_id`` from the
+      ``Type|<room>|n`` object id if that room exists, else the room containing the position;
+      ``style_seed`` and ``color`` from a generator seeded with ``zlib.crc32(f"{name}|{id}")``.
+    """
+    rd = _Reader(source)
+    if not isinstance(data, dict):
+        rd.fail("<root>", f"expected a JSON object, got {type(data).__name__}")
+
+    # rooms -------------------------------------------------------------------------------------
+    rooms: list[Room] = []
+    room_polys: dict[str, Polygon] = {}
+    for i, raw in enumerate(rd.get(data, "rooms", "", list, what="a list")):
+        f = f"rooms[{i}]"
+        raw = rd.obj(raw, f)
+        room_id = rd.get(raw, "id", f, str)
+        if room_id in room_polys:
+            rd.fail(f"{f}.id", f"duplicate room id {room_id!r}")
+        thor_type = rd.get(raw, "roomType", f, str)
+        room_type = ROOM_TYPE_MAP.get(_norm(thor_type))
+        if room_type is None:
+            rd.fail(f"{f}.roomType", f"unknown room type {thor_type!r}; known: "
+                    f"{', '.join(sorted(ROOM_TYPE_MAP))} (mapped to {', '.join(ROOM_TYPES)})")
+        pts = rd.points(raw, "floorPolygon", f, ("x", "z"), 3)
+        if len(pts) > 3 and np.allclose(pts[0], pts[-1]):
+            pts = pts[:-1]  # a closed ring
+        poly = Polygon(pts)
+        if not poly.is_valid or poly.area <= 1e-6:
+            rd.fail(f"{f}.floorPolygon", "degenerate or self-intersecting floor polygon")
+        poly = orient(poly, 1.0)
+        coords = np.asarray(poly.exterior.coords)[:-1]
+        rooms.append(Room(room_id=room_id, room_type=room_type, polygon=coords))
+        room_polys[room_id] = Polygon(coords)
+
+    # walls: read every copy, keep one per segment ---------------------------------------------
+    raw_walls: dict[str, _RawWall] = {}
+    for i, raw in enumerate(rd.get(data, "walls", "", list, default=[], what="a list")):
+        f = f"walls[{i}]"
+        raw = rd.obj(raw, f)
+        wall_id = rd.get(raw, "id", f, str)
+        if wall_id in raw_walls:
+            rd.fail(f"{f}.id", f"duplicate wall id {wall_id!r}")
+        pts = np.array(rd.points(raw, "polygon", f, ("x", "y", "z"), 2))
+        xy = pts[:, [0, 2]]
+        start = xy[0]
+        # the far end: the footprint point farthest from the polygon's first point
+        end = xy[np.argmax(np.linalg.norm(xy - start, axis=1))]
+        if np.linalg.norm(end - start) < 1e-3:
+            rd.fail(f"{f}.polygon", "zero-length wall")
+        raw_walls[wall_id] = _RawWall(wall_id, start, end, float(pts[:, 1].max()), "exterior" in wall_id)
+
+    kept: list[_RawWall] = []
+    alias: dict[str, int] = {}  # raw wall id -> index into kept
+    # room copies first so the kept id is a room wall rather than an exterior back face
+    for rw in sorted(raw_walls.values(), key=lambda w: w.exterior):
+        for k, kw in enumerate(kept):
+            same = (np.linalg.norm(rw.start - kw.start) < SAME_WALL_TOL and np.linalg.norm(rw.end - kw.end) < SAME_WALL_TOL)
+            flipped = (np.linalg.norm(rw.start - kw.end) < SAME_WALL_TOL and np.linalg.norm(rw.end - kw.start) < SAME_WALL_TOL)
+            if same or flipped:
+                kw.height = max(kw.height, rw.height)
+                alias[rw.wall_id] = k
+                break
+        else:
+            alias[rw.wall_id] = len(kept)
+            kept.append(_RawWall(rw.wall_id, rw.start.copy(), rw.end.copy(), rw.height, rw.exterior))
+    house_height = max((w.height for w in kept), default=0.0)
+    if house_height <= 0:
+        house_height = 2.6
+    walls = [Wall(wall_id=w.wall_id, start=w.start, end=w.end, thickness=WALL_THICKNESS,
+                  height=w.height if w.height > 0 else house_height) for w in kept]
+
+    def opening(raw: dict, f: str):
+        """World end points of an opening on wall0 and its (bottom, top) heights."""
+        wall0 = rd.get(raw, "wall0", f, str)
+        if wall0 not in raw_walls:
+            rd.fail(f"{f}.wall0", f"names wall {wall0!r}, which is not in 'walls'")
+        wall1 = rd.get(raw, "wall1", f, str, default=None)
+        if wall1 is not None and wall1 not in raw_walls:
+            rd.fail(f"{f}.wall1", f"names wall {wall1!r}, which is not in 'walls'")
+        hole = rd.points(raw, "holePolygon", f, ("x", "y"), 2)
+        xs, ys = [p[0] for p in hole], [p[1] for p in hole]
+        rw = raw_walls[wall0]
+        length = float(np.linalg.norm(rw.end - rw.start))
+        if min(xs) < -HOLE_ON_WALL_TOL or max(xs) > length + HOLE_ON_WALL_TOL:
+            rd.fail(f"{f}.holePolygon", f"opening [{min(xs):.3f}, {max(xs):.3f}] m runs off wall {wall0!r} "
+                    f"of length {length:.3f} m")
+        if max(xs) - min(xs) <= 1e-6:
+            rd.fail(f"{f}.holePolygon", "opening has no width")
+        u = (rw.end - rw.start) / length
+        a, b = rw.start + u * min(xs), rw.start + u * max(xs)
+        walls_hit = [alias[wall0]] + ([alias[wall1]] if wall1 is not None and alias[wall1] != alias[wall0] else [])
+        return a, b, min(ys), max(ys), walls_hit
+
+    def project(k: int, a, b):
+        """(along_start, along_end) of world points a, b on kept wall k, or None when off it."""
+        w = walls[k]
+        u = (w.end - w.start) / w.length
+        n = np.array([-u[1], u[0]])
+        if max(abs(np.dot(a - w.start, n)), abs(np.dot(b - w.start, n))) > SAME_WALL_TOL:
+            return None
+        s, e = sorted((float(np.dot(a - w.start, u)), float(np.dot(b - w.start, u))))
+        return max(0.0, s), min(w.length, e)
+
+    # doors ---------------------------------------------------------------------------------------
+    doors: list[Door] = []
+    for i, raw in enumerate(rd.get(data, "doors", "", list, default=[], what="a list")):
+        f = f"doors[{i}]"
+        raw = rd.obj(raw, f)
+        door_id = rd.get(raw, "id", f, str)
+        room0 = rd.get(raw, "room0", f, str)
+        room1 = rd.get(raw, "room1", f, str, default=None)
+        a, b, bottom, top, hit = opening(raw, f)
+        for k in hit:
+            span = project(k, a, b)
+            if span is not None:
+                walls[k].holes.append((span[0], span[1], bottom, top))
+        k = hit[0]
+        w = walls[k]
+        u = (w.end - w.start) / w.length
+        s, e = project(k, a, b)
+        r0 = room0 if room0 in room_polys else None
+        r1 = room1 if (room1 in room_polys and room1 != room0) else None
+        doors.append(Door(door_id=door_id, position=w.start + u * (s + e) / 2, width=float(np.linalg.norm(b - a)),
+                          yaw=math.atan2(u[1], u[0]), rooms=(r0, r1), wall_id=w.wall_id, height=top))
+
+    # windows: metadata only ------------------------------------------------------------------------
+    windows = []
+    for i, raw in enumerate(rd.get(data, "windows", "", list, default=[], what="a list")):
+        f = f"windows[{i}]"
+        raw = rd.obj(raw, f)
+        a, b, bottom, top, hit = opening(raw, f)
+        s, e = project(hit[0], a, b)
+        windows.append({"window_id": rd.get(raw, "id", f, str, default=f), "wall_id": walls[hit[0]].wall_id,
+                        "along_start": s, "along_end": e, "bottom": bottom, "top": top})
+
+    # objects ---------------------------------------------------------------------------------------
+    usable_cache: dict[str, object] = {}
+
+    def usable(room_id: str):
+        if room_id not in usable_cache:
+            inner = room_polys[room_id].buffer(-WALL_THICKNESS / 2, join_style="mitre")
+            if inner.is_empty:
+                inner = room_polys[room_id]
+            shapely.prepare(inner)
+            usable_cache[room_id] = inner
+        return usable_cache[room_id]
+
+    def room_for(obj_id: str, xy) -> str | None:
+        parts = obj_id.split("|")
+        if len(parts) >= 2:
+            rid = f"room|{parts[1]}"
+            for cand in (rid, parts[1]):
+                if cand in room_polys:
+                    return cand
+        p = Point(float(xy[0]), float(xy[1]))
+        inside = [r for r, poly in room_polys.items() if poly.buffer(1e-6).contains(p)]
+        if inside:
+            return inside[0]
+        if not room_polys:
+            return None
+        return min(room_polys, key=lambda r: room_polys[r].distance(p))
+
+    objects: list[SceneObject] = []
+    skipped: Counter = Counter()
+    stats = Counter()
+
+    def asset_family(asset_id: str) -> str:
+        # "Wall_Decor_Photo_1V" -> "Wall_Decor_Photo", "Book_3" -> "Book"
+        tokens = asset_id.split("_")
+        out = []
+        for t in tokens:
+            if any(ch.isdigit() for ch in t):
+                break
+            out.append(t)
+        return "_".join(out) or asset_id
+
+    def visit(raw, f: str, parent: SceneObject | None):
+        raw = rd.obj(raw, f)
+        asset_id = rd.get(raw, "assetId", f, str)
+        obj_id = rd.get(raw, "id", f, str)
+        x, y, z = rd.point(rd.get(raw, "position", f, dict), f"{f}.position")
+        rot = rd.get(raw, "rotation", f, dict, default={})
+        theta = rd.get(rot, "y", f"{f}.rotation", float, default=0.0)
+        children = rd.get(raw, "children", f, list, default=[])
+        entry = asset_type(asset_id)
+        made = None
+        if entry is None or entry.category is None:
+            skipped[asset_family(asset_id)] += 1
+        else:
+            made = place(entry, asset_id, obj_id, (x, y, z), theta, parent)
+        for j, child in enumerate(children):
+            # children of skipped objects are still imported, standing on nothing we model
+            visit(child, f"{f}.children[{j}]", made)
+
+    def place(entry, asset_id, obj_id, thor_pos, theta, parent):
+        tx, ty, tz = thor_pos
+        yaw = _thor_yaw(theta)
+        (w, d, h), back = asset_size(asset_id, entry, on_support=parent is not None)
+        xy = np.array([tx, tz]) + _rot(yaw) @ np.array([0.0, -back])
+        room_id = room_for(obj_id, xy)
+        if room_id is None:
+            rd.fail("rooms", "no rooms to put objects in")
+        if parent is not None:
+            bottom = float(parent.position[2] + parent.size[2])
+            xy = _clamp_on_parent(xy, yaw, w, d, parent)
+        elif entry.on_floor:
+            bottom = 0.0
+        else:
+            bottom = max(0.0, ty - h / 2)
+        if bottom < FLOOR_SNAP:
+            bottom = 0.0
+        fit = _fit_in_room(room_polys[room_id], usable(room_id), xy, yaw, w, d)
+        xy, w, d = fit.center, fit.width, fit.depth
+        if parent is not None and fit.adjusted:
+            xy = _clamp_on_parent(xy, yaw, 0.0, 0.0, parent)
+        stats["adjusted"] += fit.adjusted
+        stats["unfitted"] += not fit.fitted
+        # keep the box under the ceiling
+        h = min(h, house_height - 0.01)
+        bottom = min(bottom, max(0.0, house_height - h))
+        rng = np.random.default_rng(zlib.crc32(f"{name}|{obj_id}".encode("utf-8")))
+        style_seed = int(rng.integers(0, 2**31 - 1))
+        color = draw_color(rng)
+        obj = SceneObject(
+            instance_id=len(objects) + 1, category=entry.category, room_id=room_id,
+            position=np.array([xy[0], xy[1], bottom]), yaw=yaw, size=np.array([w, d, h]),
+            color=color, style_seed=style_seed, parent=None if parent is None else parent.instance_id,
+            source=asset_id,
+        )
+        objects.append(obj)
+        return obj
+
+    for i, raw in enumerate(rd.get(data, "objects", "", list, default=[], what="a list")):
+        visit(raw, f"objects[{i}]", None)
+
+    metadata = {
+        "format": "procthor",
+        "source": str(source),
+        "skipped_assets": dict(sorted(skipped.items())),
+        "wall_aliases": {rid: kept[k].wall_id for rid, k in sorted(alias.items()) if rid != kept[k].wall_id},
+        "windows": windows,
+        "objects_adjusted": int(stats["adjusted"]),
+        "objects_unfitted": int(stats["unfitted"]),
+        "frame": "world (x, y, z) = THOR (x, z, y); yaw = -radians(THOR rotation.y)",
+    }
+    agent = _agent_start(data)
+    if agent is not None:
+        metadata["agent_start"] = agent
+    scene = Scene(name=name, rooms=rooms, walls=walls, doors=doors, objects=objects, metadata=metadata)
+    return scene.validate()
+
+
+def _agent_start(data: dict):
+    """THOR's agent start pose in our frame, when the file gives a well-formed one (informative)."""
+    try:
+        agent = data["metadata"]["agent"]
+        p, r = agent["position"], agent.get("rotation", {})
+        x, z, theta = float(p["x"]), float(p["z"]), float(r.get("y", 0.0))
+    except (KeyError, TypeError, ValueError, AttributeError):
+        return None
+    # THOR's agent looks along its local +z, i.e. (sin theta, cos theta) on our floor
+    return {"xy": [x, z], "heading": _wrap(math.pi / 2 - math.radians(theta)),
+            "heading_convention": "radians CCW from +x of the direction the agent faces"}
