@@ -640,7 +640,8 @@ def scene_from_procthor(data: dict, name: str, source="<dict>") -> Scene:
         w = walls[k]
         u = (w.end - w.start) / w.length
         n = np.array([-u[1], u[0]])
-        if max(abs(np.dot(a - w.start, n)), abs(np.dot(b - w.start, n))) > SAME_WALL_TOL:
+        # copies agree within SAME_WALL_TOL at each end, so allow twice that across the wall
+        if max(abs(np.dot(a - w.start, n)), abs(np.dot(b - w.start, n))) > 2 * SAME_WALL_TOL:
             return None
         s, e = sorted((float(np.dot(a - w.start, u)), float(np.dot(b - w.start, u))))
         return max(0.0, s), min(w.length, e)
@@ -718,7 +719,7 @@ def scene_from_procthor(data: dict, name: str, source="<dict>") -> Scene:
             out.append(t)
         return "_".join(out) or asset_id
 
-    def visit(raw, f: str, parent: SceneObject | None):
+    def visit(raw, f: str, parent: SceneObject | None, nested: bool):
         raw = rd.obj(raw, f)
         asset_id = rd.get(raw, "assetId", f, str)
         obj_id = rd.get(raw, "id", f, str)
@@ -731,12 +732,12 @@ def scene_from_procthor(data: dict, name: str, source="<dict>") -> Scene:
         if entry is None or entry.category is None:
             skipped[asset_family(asset_id)] += 1
         else:
-            made = place(entry, asset_id, obj_id, (x, y, z), theta, parent)
+            made = place(entry, asset_id, obj_id, (x, y, z), theta, parent, nested)
         for j, child in enumerate(children):
             # children of skipped objects are still imported, standing on nothing we model
-            visit(child, f"{f}.children[{j}]", made)
+            visit(child, f"{f}.children[{j}]", made, True)
 
-    def place(entry, asset_id, obj_id, thor_pos, theta, parent):
+    def place(entry, asset_id, obj_id, thor_pos, theta, parent, nested):
         tx, ty, tz = thor_pos
         yaw = _thor_yaw(theta)
         (w, d, h), back = asset_size(asset_id, entry, on_support=parent is not None)
@@ -747,7 +748,7 @@ def scene_from_procthor(data: dict, name: str, source="<dict>") -> Scene:
         if parent is not None:
             bottom = float(parent.position[2] + parent.size[2])
             xy = _clamp_on_parent(xy, yaw, w, d, parent)
-        elif entry.on_floor:
+        elif entry.on_floor and not nested:
             bottom = 0.0
         else:
             bottom = max(0.0, ty - h / 2)
@@ -775,7 +776,7 @@ def scene_from_procthor(data: dict, name: str, source="<dict>") -> Scene:
         return obj
 
     for i, raw in enumerate(rd.get(data, "objects", "", list, default=[], what="a list")):
-        visit(raw, f"objects[{i}]", None)
+        visit(raw, f"objects[{i}]", None, False)
 
     metadata = {
         "format": "procthor",

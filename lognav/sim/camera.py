@@ -100,20 +100,27 @@ class Camera:
     Parameters
     ----------
     source : Scene or LabelledMesh
+        What to render; a scene is also used to check that poses lie inside the house.
     config : CameraConfig
+    mesh : LabelledMesh, optional
+        Geometry to render for a scene instead of its own (a user's mesh, see
+        :func:`lognav.scenes.mesh_io.load_user_scene`).
     """
 
-    def __init__(self, source, config: CameraConfig | None = None):
+    def __init__(self, source, config: CameraConfig | None = None, mesh: LabelledMesh | None = None):
         import open3d as o3d
 
         self.config = config or CameraConfig()
         self.scene = source if isinstance(source, Scene) else None
-        self.mesh: LabelledMesh = scene_mesh(source) if isinstance(source, Scene) else source
+        if mesh is not None:
+            self.mesh = mesh
+        else:
+            self.mesh = scene_mesh(source) if isinstance(source, Scene) else source
         self._raycaster = o3d.t.geometry.RaycastingScene()
         tmesh = o3d.t.geometry.TriangleMesh()
         tmesh.vertex.positions = o3d.core.Tensor(self.mesh.vertices.astype(np.float32))
         tmesh.triangle.indices = o3d.core.Tensor(self.mesh.faces.astype(np.int32))
-        self._raycaster.add_triangles(tmesh)
+        self._raycaster.add_triangles(tmesh)  # one geometry: primitive ids index faces
         self._face_semantic = np.append(self.mesh.face_semantic, 0).astype(np.int32)
         self._face_instance = np.append(self.mesh.face_instance, 0).astype(np.int32)
         self._face_color = np.vstack([self.mesh.face_color, np.zeros((1, 3), np.float32)])

@@ -1,0 +1,56 @@
+"""Provenance of every result file: git commit, machine, config, seeds, durations."""
+
+from __future__ import annotations
+
+import datetime
+import json
+import os
+import platform
+import subprocess
+from pathlib import Path
+
+from .scenes.model import atomic_write_text
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+
+
+def git_commit() -> str:
+    """The repository's HEAD commit (with ``-dirty`` if the tree has changes), or 'unknown'."""
+    try:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=REPO_ROOT, capture_output=True, text=True,
+                                timeout=10).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=REPO_ROOT,
+                               capture_output=True, text=True, timeout=10).stdout.strip()
+        return (commit + ("-dirty" if dirty else "")) if commit else "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def machine() -> dict:
+    """What ran it: CPU count, platform, Python and key library versions."""
+    info = {"platform": platform.platform(), "python": platform.python_version(), "cpus": os.cpu_count(),
+            "processor": platform.processor()}
+    for mod in ("numpy", "open3d", "torch", "pybullet", "trimesh"):
+        try:
+            info[mod] = __import__(mod).__version__
+        except Exception:  # version probing must never fail a run
+            pass
+    return info
+
+
+def provenance(config: dict | None = None, seeds=None, durations: dict | None = None) -> dict:
+    """A provenance record to store beside a result."""
+    return {
+        "git_commit": git_commit(),
+        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "machine": machine(),
+        "config": config or {},
+        "seeds": seeds,
+        "durations_s": durations or {},
+    }
+
+
+def write_json(path, payload: dict) -> Path:
+    """Write a JSON result atomically."""
+    atomic_write_text(Path(path), json.dumps(payload, indent=1, sort_keys=False, default=str))
+    return Path(path)
