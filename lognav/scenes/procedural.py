@@ -112,7 +112,8 @@ def _atomic_walls(rects) -> list:
     """Every room edge split at the corners lying on it, de-duplicated: ((x, y), (x, y)) segments."""
     corners = {(round(x, 6), round(y, 6)) for r in rects for x, y in ((r[0], r[1]), (r[2], r[1]), (r[2], r[3]), (r[0], r[3]))}
     segments = set()
-    for x0, y0, x1, y1 in rects:
+    for rect in rects:
+        x0, y0, x1, y1 = (round(v, 6) for v in rect)
         for (ax, ay), (bx, by) in (((x0, y0), (x1, y0)), ((x1, y0), (x1, y1)), ((x0, y1), (x1, y1)), ((x0, y0), (x0, y1))):
             if abs(ay - by) < 1e-9:  # horizontal
                 cuts = sorted({ax, bx} | {cx for cx, cy in corners if abs(cy - ay) < 1e-6 and ax < cx < bx})
@@ -326,7 +327,7 @@ class _Furnisher:
             for side in (-1, 1):
                 for k in range(per_side):
                     along = -w / 2 + w * (k + 0.5) / per_side
-                    spots.append((along, side * (d / 2 + chair_size[1] / 2 - 0.05), 0.0 if side < 0 else np.pi))
+                    spots.append((along, side * (d / 2 + chair_size[1] / 2 + 0.03), 0.0 if side < 0 else np.pi))
             c, s = np.cos(yaw), np.sin(yaw)
             placed_shapes = [_footprint((cx, cy), yaw, table_size)]
             chair_poses = []
@@ -377,7 +378,7 @@ def _furnish(rect, room_id, room_type, keep_out, rng, next_id):
                 if desk is not None:
                     chair_size = _size("chair", rng)
                     fwd = np.array([-np.sin(desk.yaw), np.cos(desk.yaw)])
-                    center = desk.position[:2] + fwd * (desk.size[1] / 2 + chair_size[1] / 2 - 0.1)
+                    center = desk.position[:2] + fwd * (desk.size[1] / 2 + chair_size[1] / 2 + 0.03)
                     chair = f._add("chair", center, desk.yaw + np.pi, chair_size, gap=0.0)
                     if chair is not None:  # desk and chair keep one walking clearance together
                         f.shapes[-2] = unary_union([f.shapes[-2], f.shapes[-1]])

@@ -7,8 +7,8 @@ Frames and conventions
 ----------------------
 THOR (Unity) is left-handed with ``y`` up; positions are metres. A THOR point ``(x, y, z)`` becomes
 the world point ``(x, z, y)``: world ``x`` = THOR ``x``, world ``y`` = THOR ``z``, world ``z`` = THOR
-``y`` (height). Swapping two axes turns the left-handed frame into a right-handed one, so this is a
-proper rotation-free relabelling and the floor stays at ``z = 0`` (THOR ``y = 0``).
+``y`` (height). Swapping two axes turns Unity's left-handed frame into a proper right-handed one;
+the floor stays at ``z = 0`` (THOR ``y = 0``) and distances and areas are unchanged.
 
 A THOR yaw ``theta`` (degrees about ``+y``) becomes ``yaw = -radians(theta)`` about ``+z`` with **no
 offset**: THOR assets face their local ``+z`` (chairs face their table, dressers face away from the
@@ -61,6 +61,7 @@ __all__ = [
     "WALL_THICKNESS",
     "asset_type",
     "asset_category",
+    "asset_size",
     "load_procthor",
     "scene_from_procthor",
     "procthor_dir",
@@ -530,22 +531,46 @@ def load_procthor(path, name: str | None = None) -> Scene:
 
 
 def scene_from_procthor(data: dict, name: str, source="<dict>") -> Scene:
-    """Convert an already parsed ProcTHOR house dict; ``source`` names it in errors and metadata.
+    """Convert an already parsed ProcTHOR house dict.
 
-    Object placement
-    ----------------
+    Parameters
+    ----------
+    data : dict
+        The house JSON (THOR frame: y up, metres, degrees).
+    name : str
+        Scene name; also seeds the objects' colours and style seeds.
+    source : str or Path
+        Names the input in errors and in ``metadata["source"]``.
+
+    Returns
+    -------
+    Scene
+        Validated, world frame (z up, metres, radians); see :func:`load_procthor`.
+
+    Raises
+    ------
+    SceneFormatError
+        Malformed input; names ``source`` and the field path (``objects[3].children[0].position``).
+
+    Notes
+    -----
+    Object placement:
+
     * Category and default size from :data:`ASSET_TABLE`; unmatched assets are skipped but their
       children are still imported.
     * Footprint centre = THOR ``(x, z)``; yaw = ``-radians(rotation.y)``.
     * Bottom height: on the floor for top-level objects of floor-standing types (THOR's centre
       height is half the *real* height, so ``y - h/2`` with our default height would leave beds and
-      dressers floating); for wall-mounted types and children of skipped objects
-      ``z = max(0, y - h/2)``; a child of an imported object stands on the top of its parent's box
+      dressers floating); ``z = max(0, y - h/2)`` for wall-mounted types (TVs) and for children of
+      skipped objects; a child of an imported object stands on the top of its parent's box
       (``parent`` = that object's instance id) and is moved onto the parent's footprint if needed.
-    * The footprint is fitted inside its room clear of the walls (see ``_fit_in_room``).
+    * The footprint is fitted inside its room clear of the walls (``_fit_in_room``): shrunk about
+      THOR's centre where the default size overflows the room, then moved at most
+      :data:`MAX_SHIFT` to clear the walls' half thickness.
     * ``instance_id`` 1..N in file order (a parent before its children); ``room_id`` from the
       ``Type|<room>|n`` object id if that room exists, else the room containing the position;
-      ``style_seed`` and ``color`` from a generator seeded with ``zlib.crc32(f"{name}|{id}")``.
+      ``style_seed`` and ``color`` (:func:`~lognav.scenes.palette.draw_color`) from a generator
+      seeded with ``zlib.crc32(f"{name}|{object id}")``, stable across runs and machines.
     """
     rd = _Reader(source)
     if not isinstance(data, dict):

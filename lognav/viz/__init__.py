@@ -1,0 +1,14 @@
+"""Display of scenes, observations and plans: matplotlib maps and meshcat 3D views.
+
+``lognav.viz`` depends on the core library; the core never imports it.
+"""
+
+from .browser import ChromiumNotFoundError, find_chromium, image_stats, is_blank, screenshot_html
+from .meshcat_view import SceneViewer, save_static_html, static_html
+from .topdown import CATEGORY_COLORS, ROOM_COLORS, plot_observation, plot_topdown, save_figure
+
+__all__ = [
+    "CATEGORY_COLORS", "ROOM_COLORS", "ChromiumNotFoundError", "SceneViewer", "find_chromium", "image_stats",
+    "is_blank", "plot_observation", "plot_topdown", "save_figure", "save_static_html", "screenshot_html",
+    "static_html",
+]

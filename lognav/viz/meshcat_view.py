@@ -1,0 +1,312 @@
+"""3D scene views in meshcat, served on the loopback interface only.
+
+meshcat 0.3.2's ``Visualizer()`` starts ``meshcat.servers.zmqserver`` whose zmq socket is bound to
+127.0.0.1 but whose tornado file server (the web page and its websocket) listens on **every**
+interface (``0.0.0.0`` and ``::``). :class:`SceneViewer` therefore starts the same bridge itself,
+with the file server bound to ``127.0.0.1``, and connects a ``Visualizer`` to it
+(``Visualizer(zmq_url=...)``). Nothing it starts accepts connections from another machine; reach
+the page from elsewhere through an SSH tunnel.
+
+The scene is drawn from :func:`lognav.scenes.geometry.scene_mesh` without the ceiling (so one sees
+inside from above), split into meshcat objects: ``scene/floor``, ``scene/walls`` and one
+``scene/objects/<category>_<instance_id>`` per object, each with its per-face colours. World frame
+z up, metres, as in the scene.
+"""
+
+from __future__ import annotations
+
+import atexit
+import contextlib
+import io
+import os
+import selectors
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+from ..categories import STRUCTURE_CLASSES
+from ..scenes.geometry import LabelledMesh, scene_mesh
+from ..scenes.model import Scene, atomic_write_text
+
+LOOPBACK = "127.0.0.1"
+
+# Run in a fresh interpreter: meshcat's bridge with tornado's listen() bound to the loopback address.
+_SERVER_CODE = """
+from meshcat.servers.zmqserver import ZMQWebSocketBridge
+
+class LoopbackBridge(ZMQWebSocketBridge):
+    def make_app(self):
+        app = super().make_app()
+        listen = app.listen
+        def listen_loopback(port, address=None, **kwargs):
+            return listen(port, address={host!r}, **kwargs)
+        app.listen = listen_loopback
+        return app
+
+bridge = LoopbackBridge(host={host!r})
+print("zmq_url=" + bridge.zmq_url, flush=True)
+print("web_url=" + bridge.web_url, flush=True)
+bridge.run()
+"""
+
+
+def _start_loopback_server(timeout: float = 30.0):
+    """Start a meshcat bridge bound to 127.0.0.1; return ``(process, zmq_url, web_url)``."""
+    env = dict(os.environ)
+    proc = subprocess.Popen([sys.executable, "-u", "-c", _SERVER_CODE.format(host=LOOPBACK)],
+                            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+                            env=env, start_new_session=True)
+    urls, buffer = {}, b""
+    deadline = time.monotonic() + timeout
+    fd = proc.stdout.fileno()
+    with selectors.DefaultSelector() as sel:
+        sel.register(fd, selectors.EVENT_READ)
+        while len(urls) < 2:
+            left = deadline - time.monotonic()
+            if left <= 0 or not sel.select(timeout=left):
+                _stop_process(proc)
+                raise RuntimeError(f"the meshcat server did not report its URLs within {timeout:.0f} s")
+            chunk = os.read(fd, 4096)  # unbuffered: select() must see what is not yet read
+            if not chunk:
+                _stop_process(proc)
+                raise RuntimeError(f"the meshcat server exited early with code {proc.returncode}")
+            buffer += chunk
+            for line in buffer.decode("utf-8", "replace").splitlines():
+                key, _, value = line.strip().partition("=")
+                if key in ("zmq_url", "web_url") and value:
+                    urls[key] = value
+    return proc, urls["zmq_url"], urls["web_url"]
+
+
+def _stop_process(proc) -> None:
+    if proc is None:
+        return
+    if proc.poll() is None:
+        proc.kill()
+    proc.wait()
+    if proc.stdout is not None:
+        proc.stdout.close()
+
+
+def _rgb_hex(color) -> int:
+    r, g, b = (int(round(255 * float(np.clip(c, 0, 1)))) for c in color[:3])
+    return (r << 16) | (g << 8) | b
+
+
+def _mesh_object(mesh: LabelledMesh, mask: np.ndarray):
+    """A meshcat Mesh of the selected faces, flat-coloured per face (vertices unshared)."""
+    import meshcat.geometry as g
+
+    faces = mesh.faces[mask]
+    verts = mesh.vertices[faces].reshape(-1, 3)
+    colors = np.repeat(mesh.face_color[mask], 3, axis=0).astype(np.float32)
+    tri = np.arange(len(verts)).reshape(-1, 3)
+    geometry = g.TriangularMeshGeometry(verts.astype(np.float32), tri, color=colors)
+    return g.Mesh(geometry, g.MeshLambertMaterial(vertexColors=True))
+
+
+class SceneViewer:
+    """A meshcat viewer of one scene, listening on 127.0.0.1 only.
+
+    Parameters
+    ----------
+    scene : Scene, optional
+        Drawn at once (see :meth:`draw_scene`).
+    timeout : float
+        Seconds to wait for the server to start and for each command to be acknowledged.
+
+    Attributes
+    ----------
+    vis : meshcat.Visualizer
+    web_url : str
+        ``http://127.0.0.1:<port>/static/``: open it in a browser on this machine.
+    zmq_url : str
+        ``tcp://127.0.0.1:<port>``.
+    server_pid : int
+
+    Examples
+    --------
+    >>> with SceneViewer(scene) as viewer:            # doctest: +SKIP
+    ...     viewer.draw_path(path_xy)
+    ...     viewer.save_static_html("house.html")
+    """
+
+    def __init__(self, scene: Scene | None = None, timeout: float = 30.0):
+        import meshcat
+        import zmq
+
+        self._proc, self.zmq_url, self.web_url = _start_loopback_server(timeout)
+        atexit.register(self.close)
+        try:
+            with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints the URL
+                self.vis = meshcat.Visualizer(zmq_url=self.zmq_url)
+            sock = self.vis.window.zmq_socket
+            sock.setsockopt(zmq.RCVTIMEO, int(timeout * 1000))
+            sock.setsockopt(zmq.SNDTIMEO, int(timeout * 1000))
+            sock.setsockopt(zmq.LINGER, 0)
+        except BaseException:
+            self.close()
+            raise
+        self.scene = None
+        if scene is not None:
+            self.draw_scene(scene)
+
+    @property
+    def server_pid(self) -> int:
+        return self._proc.pid
+
+    @property
+    def running(self) -> bool:
+        """Whether the server process is alive."""
+        return self._proc is not None and self._proc.poll() is None
+
+    # -- drawing --------------------------------------------------------------------------------
+    def draw_scene(self, scene: Scene, ceiling: bool = False) -> "SceneViewer":
+        """Draw floor, walls and every object of ``scene`` under ``scene/``; aim the camera at it.
+
+        Parameters
+        ----------
+        scene : Scene
+        ceiling : bool
+            Also draw the ceiling (hides the inside from the default view from above).
+        """
+        self.vis["scene"].delete()
+        mesh = scene_mesh(scene, ceiling=ceiling)
+        groups = [("floor", mesh.face_semantic == STRUCTURE_CLASSES["floor"]),
+                  ("walls", mesh.face_semantic == STRUCTURE_CLASSES["wall"])]
+        if ceiling:
+            groups.append(("ceiling", mesh.face_semantic == STRUCTURE_CLASSES["ceiling"]))
+        for name, mask in groups:
+            if mask.any():
+                self.vis["scene"][name].set_object(_mesh_object(mesh, mask))
+        for obj in scene.objects:
+            mask = mesh.face_instance == obj.instance_id
+            if mask.any():
+                key = f"{obj.category.replace(' ', '_')}_{obj.instance_id}"
+                self.vis["scene"]["objects"][key].set_object(_mesh_object(mesh, mask))
+        self.vis["/Grid"].set_property("visible", False)
+        self.scene = scene
+        self.look_at_scene(scene)
+        return self
+
+    def look_at_scene(self, scene: Scene, elevation_deg: float = 60.0) -> "SceneViewer":
+        """Aim the default camera at the centre of the house from above and to the south (-y)."""
+        (x0, y0), (x1, y1) = scene.bounds()
+        center = np.array([(x0 + x1) / 2, (y0 + y1) / 2, 0.0])
+        extent = max(x1 - x0, y1 - y0, 2.0)
+        dist = 1.1 * extent
+        e = np.deg2rad(elevation_deg)
+        world_T_target = np.eye(4)
+        world_T_target[:3, 3] = center
+        self.vis["/Cameras/default"].set_transform(world_T_target)
+        # the camera object lives in meshcat's y-up "rotated" frame: (x, y, z)_rot = (x, z, -y)_world
+        offset_world = np.array([0.0, -dist * np.cos(e), dist * np.sin(e)])
+        position_rot = [float(offset_world[0]), float(offset_world[2]), float(-offset_world[1])]
+        self.vis["/Cameras/default/rotated/<object>"].set_property("position", position_rot)
+        return self
+
+    def draw_path(self, points, name: str = "path", color=(0.1, 0.3, 0.9), height: float = 0.05) -> "SceneViewer":
+        """Draw a polyline under ``paths/<name>``.
+
+        Parameters
+        ----------
+        points : (n, 2) or (n, 3) float, world frame [m]
+            2D points are lifted to ``height`` above the floor.
+        color : (3,) float in [0, 1]
+        height : float [m]
+        """
+        import meshcat.geometry as g
+
+        p = np.asarray(points, dtype=float)
+        if p.ndim != 2 or p.shape[1] not in (2, 3) or len(p) < 2:
+            raise ValueError(f"points must be (n >= 2, 2 or 3) [m], got shape {p.shape}")
+        if p.shape[1] == 2:
+            p = np.column_stack([p, np.full(len(p), height)])
+        self.vis["paths"][name].set_object(
+            g.Line(g.PointsGeometry(p.T.astype(np.float32)), g.LineBasicMaterial(color=_rgb_hex(color), linewidth=3)))
+        return self
+
+    def draw_marker(self, position, name: str, color=(0.9, 0.1, 0.1), radius: float = 0.15) -> "SceneViewer":
+        """Draw a sphere under ``markers/<name>`` at ``position`` ((2,) or (3,) float [m])."""
+        import meshcat.geometry as g
+
+        p = np.asarray(position, dtype=float).reshape(-1)
+        p = np.append(p, radius) if p.size == 2 else p[:3]
+        pose = np.eye(4)
+        pose[:3, 3] = p
+        node = self.vis["markers"][name]
+        node.set_object(g.Sphere(radius), g.MeshLambertMaterial(color=_rgb_hex(color)))
+        node.set_transform(pose)
+        return self
+
+    # -- output ---------------------------------------------------------------------------------
+    def static_html(self) -> str:
+        """A self-contained HTML page of what is drawn (meshcat's viewer JS inlined; works offline)."""
+        return self.vis.static_html()
+
+    def save_static_html(self, path):
+        """Write :meth:`static_html` to ``path`` atomically; return the path."""
+        from pathlib import Path
+
+        path = Path(path)
+        atomic_write_text(path, self.static_html())
+        return path
+
+    # -- lifetime -------------------------------------------------------------------------------
+    def close(self) -> None:
+        """Close the zmq socket and stop the server process (idempotent)."""
+        atexit.unregister(self.close)
+        vis = getattr(self, "vis", None)
+        if vis is not None:
+            with contextlib.suppress(Exception):
+                vis.window.zmq_socket.close(linger=0)
+        _stop_process(getattr(self, "_proc", None))
+        self._proc = None
+
+    def __enter__(self) -> "SceneViewer":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def __del__(self):
+        with contextlib.suppress(Exception):
+            self.close()
+
+    def __repr__(self) -> str:
+        state = self.web_url if self.running else "closed"
+        name = self.scene.name if self.scene is not None else None
+        return f"<SceneViewer scene={name!r} {state}>"
+
+
+def static_html(scene: Scene, paths=None, markers=None) -> str:
+    """A self-contained meshcat HTML page of ``scene`` (no ceiling), with optional paths and markers.
+
+    Parameters
+    ----------
+    scene : Scene
+    paths : dict of str -> (n, 2 or 3) float [m], optional
+    markers : dict of str -> (2,) or (3,) float [m], optional
+
+    Returns
+    -------
+    str
+        The page; open it from disk in any browser with WebGL.
+    """
+    with SceneViewer(scene) as viewer:
+        for name, pts in (paths or {}).items():
+            viewer.draw_path(pts, name=name)
+        for name, pos in (markers or {}).items():
+            viewer.draw_marker(pos, name=name)
+        return viewer.static_html()
+
+
+def save_static_html(scene: Scene, path, paths=None, markers=None):
+    """Write :func:`static_html` of ``scene`` to ``path`` atomically; return the path."""
+    from pathlib import Path
+
+    path = Path(path)
+    atomic_write_text(path, static_html(scene, paths=paths, markers=markers))
+    return path
