@@ -8,9 +8,11 @@ with the file server bound to ``127.0.0.1``, and connects a ``Visualizer`` to it
 the page from elsewhere through an SSH tunnel.
 
 The scene is drawn from :func:`lognav.scenes.geometry.scene_mesh` without the ceiling (so one sees
-inside from above), split into meshcat objects: ``scene/floor``, ``scene/walls`` and one
-``scene/objects/<category>_<instance_id>`` per object, each with its per-face colours. World frame
-z up, metres, as in the scene.
+inside from above), split into meshcat objects: ``lognav/scene/floor``, ``lognav/scene/walls`` and
+one ``lognav/scene/objects/<category>_<instance_id>`` per object, each with its per-face colours;
+paths and markers go under ``lognav/paths`` and ``lognav/markers``. Coordinates below ``lognav`` are
+the scene's world frame (z up, metres); the ``lognav`` node itself is shifted so that the house
+centre sits at the viewer's origin, around which meshcat's camera orbits.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ import os
 import selectors
 import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
@@ -54,10 +57,18 @@ bridge.run()
 
 def _start_loopback_server(timeout: float = 30.0):
     """Start a meshcat bridge bound to 127.0.0.1; return ``(process, zmq_url, web_url)``."""
-    env = dict(os.environ)
+    errors = tempfile.TemporaryFile()
     proc = subprocess.Popen([sys.executable, "-u", "-c", _SERVER_CODE.format(host=LOOPBACK)],
-                            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
-                            env=env, start_new_session=True)
+                            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=errors,
+                            start_new_session=True)
+
+    def fail(why):
+        _stop_process(proc)
+        errors.seek(0)
+        log = errors.read().decode("utf-8", "replace")[-2000:]
+        errors.close()
+        raise RuntimeError(f"the meshcat server {why}; its output:\n{log}")
+
     urls, buffer = {}, b""
     deadline = time.monotonic() + timeout
     fd = proc.stdout.fileno()
@@ -66,17 +77,17 @@ def _start_loopback_server(timeout: float = 30.0):
         while len(urls) < 2:
             left = deadline - time.monotonic()
             if left <= 0 or not sel.select(timeout=left):
-                _stop_process(proc)
-                raise RuntimeError(f"the meshcat server did not report its URLs within {timeout:.0f} s")
+                fail(f"did not report its URLs within {timeout:.0f} s")
             chunk = os.read(fd, 4096)  # unbuffered: select() must see what is not yet read
             if not chunk:
-                _stop_process(proc)
-                raise RuntimeError(f"the meshcat server exited early with code {proc.returncode}")
+                proc.wait()
+                fail(f"exited early with code {proc.returncode}")
             buffer += chunk
-            for line in buffer.decode("utf-8", "replace").splitlines():
+            for line in buffer.decode("utf-8", "replace").split("\n")[:-1]:  # complete lines only
                 key, _, value = line.strip().partition("=")
                 if key in ("zmq_url", "web_url") and value:
                     urls[key] = value
+    errors.close()  # the server keeps its own handle; what it writes later is dropped with the file
     return proc, urls["zmq_url"], urls["web_url"]
 
 
@@ -149,6 +160,10 @@ class SceneViewer:
         except BaseException:
             self.close()
             raise
+        self.root = self.vis["lognav"]
+        """meshcat node holding everything drawn here (scene, paths, markers)."""
+        self.world_T_root = np.eye(4)
+        """(4, 4) float: pose of the scene's world frame in the viewer (a translation that centres the house)."""
         self.scene = None
         if scene is not None:
             self.draw_scene(scene)
@@ -164,7 +179,7 @@ class SceneViewer:
 
     # -- drawing --------------------------------------------------------------------------------
     def draw_scene(self, scene: Scene, ceiling: bool = False) -> "SceneViewer":
-        """Draw floor, walls and every object of ``scene`` under ``scene/``; aim the camera at it.
+        """Draw floor, walls and every object of ``scene`` under ``lognav/scene``; aim the camera at it.
 
         Parameters
         ----------
@@ -172,7 +187,7 @@ class SceneViewer:
         ceiling : bool
             Also draw the ceiling (hides the inside from the default view from above).
         """
-        self.vis["scene"].delete()
+        self.root["scene"].delete()
         mesh = scene_mesh(scene, ceiling=ceiling)
         groups = [("floor", mesh.face_semantic == STRUCTURE_CLASSES["floor"]),
                   ("walls", mesh.face_semantic == STRUCTURE_CLASSES["wall"])]
@@ -180,35 +195,40 @@ class SceneViewer:
             groups.append(("ceiling", mesh.face_semantic == STRUCTURE_CLASSES["ceiling"]))
         for name, mask in groups:
             if mask.any():
-                self.vis["scene"][name].set_object(_mesh_object(mesh, mask))
+                self.root["scene"][name].set_object(_mesh_object(mesh, mask))
         for obj in scene.objects:
             mask = mesh.face_instance == obj.instance_id
             if mask.any():
                 key = f"{obj.category.replace(' ', '_')}_{obj.instance_id}"
-                self.vis["scene"]["objects"][key].set_object(_mesh_object(mesh, mask))
+                self.root["scene"]["objects"][key].set_object(_mesh_object(mesh, mask))
         self.vis["/Grid"].set_property("visible", False)
         self.scene = scene
         self.look_at_scene(scene)
         return self
 
-    def look_at_scene(self, scene: Scene, elevation_deg: float = 60.0) -> "SceneViewer":
-        """Aim the default camera at the centre of the house from above and to the south (-y)."""
+    def look_at_scene(self, scene: Scene, elevation_deg: float = 70.0) -> "SceneViewer":
+        """Centre the view on the house and place the camera above it, to the south (-y).
+
+        meshcat's orbit controls always look at the viewer's origin, so the ``lognav`` root node is
+        translated by minus the house centre (see :attr:`world_T_root`) and the camera is placed
+        relative to that origin.
+        """
         (x0, y0), (x1, y1) = scene.bounds()
         center = np.array([(x0 + x1) / 2, (y0 + y1) / 2, 0.0])
         extent = max(x1 - x0, y1 - y0, 2.0)
-        dist = 1.1 * extent
+        dist = 1.05 * extent
         e = np.deg2rad(elevation_deg)
-        world_T_target = np.eye(4)
-        world_T_target[:3, 3] = center
-        self.vis["/Cameras/default"].set_transform(world_T_target)
-        # the camera object lives in meshcat's y-up "rotated" frame: (x, y, z)_rot = (x, z, -y)_world
-        offset_world = np.array([0.0, -dist * np.cos(e), dist * np.sin(e)])
-        position_rot = [float(offset_world[0]), float(offset_world[2]), float(-offset_world[1])]
-        self.vis["/Cameras/default/rotated/<object>"].set_property("position", position_rot)
+        self.world_T_root = np.eye(4)
+        self.world_T_root[:3, 3] = -center
+        self.root.set_transform(self.world_T_root)
+        # the camera object lives in meshcat's y-up "rotated" frame: (x, y, z)_rot = (x, z, -y)_viewer
+        offset = np.array([0.0, -dist * np.cos(e), dist * np.sin(e)])
+        self.vis["/Cameras/default/rotated/<object>"].set_property(
+            "position", [float(offset[0]), float(offset[2]), float(-offset[1])])
         return self
 
     def draw_path(self, points, name: str = "path", color=(0.1, 0.3, 0.9), height: float = 0.05) -> "SceneViewer":
-        """Draw a polyline under ``paths/<name>``.
+        """Draw a polyline under ``lognav/paths/<name>``.
 
         Parameters
         ----------
@@ -224,19 +244,19 @@ class SceneViewer:
             raise ValueError(f"points must be (n >= 2, 2 or 3) [m], got shape {p.shape}")
         if p.shape[1] == 2:
             p = np.column_stack([p, np.full(len(p), height)])
-        self.vis["paths"][name].set_object(
+        self.root["paths"][name].set_object(
             g.Line(g.PointsGeometry(p.T.astype(np.float32)), g.LineBasicMaterial(color=_rgb_hex(color), linewidth=3)))
         return self
 
     def draw_marker(self, position, name: str, color=(0.9, 0.1, 0.1), radius: float = 0.15) -> "SceneViewer":
-        """Draw a sphere under ``markers/<name>`` at ``position`` ((2,) or (3,) float [m])."""
+        """Draw a sphere under ``lognav/markers/<name>`` at ``position`` ((2,) or (3,) float [m], world frame)."""
         import meshcat.geometry as g
 
         p = np.asarray(position, dtype=float).reshape(-1)
         p = np.append(p, radius) if p.size == 2 else p[:3]
         pose = np.eye(4)
         pose[:3, 3] = p
-        node = self.vis["markers"][name]
+        node = self.root["markers"][name]
         node.set_object(g.Sphere(radius), g.MeshLambertMaterial(color=_rgb_hex(color)))
         node.set_transform(pose)
         return self

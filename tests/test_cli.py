@@ -1,0 +1,35 @@
+import json
+
+import pytest
+
+from lognav.cli import main
+
+
+def test_bench_render_writes_flat_json(tmp_path, capsys):
+    assert main(["bench", "render", "--frames", "3", "--out-dir", str(tmp_path)]) == 0
+    data = json.loads((tmp_path / "render.json").read_text())
+    for res in ("480x640", "120x160"):
+        ours, theirs = data[f"ours_fps_{res}"], data[f"pybullet_tiny_fps_{res}"]
+        assert ours > 0 and theirs > 0
+        assert data[f"speedup_ours_over_pybullet_{res}"] == pytest.approx(ours / theirs, rel=0.01)
+    assert data["ours_fps_120x160"] > data["ours_fps_480x640"]  # fewer rays, faster
+    assert data["provenance"]["git_commit"]
+    assert "ours_fps_480x640" in capsys.readouterr().out
+
+
+def test_scene_and_episode_commands(tmp_path):
+    scene_path, mesh_path, eps_path = tmp_path / "s.json", tmp_path / "s.glb", tmp_path / "e.json"
+    assert main(["scene", "generate", "10004", str(scene_path), "--rooms", "4", "--mesh", str(mesh_path)]) == 0
+    assert mesh_path.stat().st_size > 10_000
+    assert main(["episodes", str(scene_path), "objectnav", "2", str(eps_path), "--seed", "1"]) == 0
+    assert len(json.loads(eps_path.read_text())["episodes"]) == 2
+
+
+def test_errors_are_reported_not_raised(tmp_path, capsys):
+    assert main(["episodes", str(tmp_path / "missing.json"), "objectnav", "1", str(tmp_path / "e.json")]) == 2
+    assert "missing.json" in capsys.readouterr().err
+    bad = tmp_path / "bad.json"
+    bad.write_text("{}")
+    assert main(["episodes", str(bad), "objectnav", "1", str(tmp_path / "e.json")]) == 2
+    assert "format" in capsys.readouterr().err
+    assert main(["bench", "nope"]) == 2
