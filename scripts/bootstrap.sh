@@ -1,0 +1,163 @@
+#!/usr/bin/env bash
+# scripts/bootstrap.sh -- build (or confirm) the project environment from environment.lock.
+#
+#   scripts/bootstrap.sh                 # what `make paper` needs
+#   scripts/bootstrap.sh --with-browser  # plus Debian chromium, for `make test`
+#
+# What it does, in order:
+#   1. checks the system side: python3 is 3.11 with venv support, and the Debian packages the
+#      environment needs (libusb-1.0-0 for open3d; chromium with --with-browser). Missing ones are
+#      installed with apt-get when we are root (or have passwordless sudo); otherwise it stops and
+#      prints the exact command to run.
+#   2. creates .venv (python3 -m venv) and installs the lock with --no-deps, then the project in
+#      editable mode with --no-deps --no-build-isolation: nothing unpinned can sneak in.
+#   3. `pip check`, an import smoke test, and registers the venv's Jupyter kernel "lognav" so that
+#      papermill can run the notebooks with `-k lognav`.
+#   4. writes .venv/.lognav-stamp with the sha256 of environment.lock and pyproject.toml.
+# Idempotent: with an unchanged lock and pyproject.toml, step 2-4 are skipped (well under a
+# second). A changed lock rebuilds .venv from scratch (so removed packages do not linger); a
+# changed pyproject.toml alone only reinstalls the project itself.
+#
+# Environment knobs: PYTHON (default python3), VENV (default <repo>/.venv).
+set -euo pipefail
+
+REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$REPO"
+PYTHON="${PYTHON:-python3}"
+VENV="${VENV:-$REPO/.venv}"
+LOCK="$REPO/environment.lock"
+STAMP="$VENV/.lognav-stamp"
+
+# open3d's OpenMP threads spin by default; with another process on the same cores that makes
+# TSDF fusion 10-40x slower. The Makefile exports this too; here it covers the import test.
+export OMP_WAIT_POLICY=PASSIVE
+# The Sentence-BERT package ships its weights: never ask the Hugging Face hub.
+export HF_HUB_OFFLINE=1 TRANSFORMERS_OFFLINE=1
+
+WITH_BROWSER=0
+for arg in "$@"; do
+    case "$arg" in
+        --with-browser) WITH_BROWSER=1 ;;
+        -h|--help) sed -n '2,21p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+        *) echo "bootstrap: unknown argument '$arg' (try --help)" >&2; exit 2 ;;
+    esac
+done
+
+say() { echo "bootstrap: $*"; }
+die() { echo "bootstrap: ERROR: $*" >&2; exit 1; }
+
+# ---------------------------------------------------------------------------------------------
+# 1. System side
+# ---------------------------------------------------------------------------------------------
+command -v "$PYTHON" >/dev/null || die "'$PYTHON' not found; install Python 3.11 (Debian 12: apt-get install python3)."
+PYVER="$("$PYTHON" -c 'import sys; print("%d.%d" % sys.version_info[:2])')"
+[ "$PYVER" = "3.11" ] || die "'$PYTHON' is Python $PYVER; lognav needs 3.11 (pyproject: >=3.11,<3.12). Set PYTHON=/path/to/python3.11."
+
+# Debian packages still missing, as "package" words; filled in by the checks below.
+MISSING_DEBS=()
+# Debian's own python3 needs python3.11-venv for `python3 -m venv` (ensurepip).
+"$PYTHON" -c 'import ensurepip, venv' 2>/dev/null || MISSING_DEBS+=(python3.11-venv)
+# open3d is documented to need libusb-1.0 (DESIGN.md). The open3d-cpu 0.19.0 wheel in the lock
+# happens to import without it, but we keep the requirement: it is tiny and other open3d builds
+# dlopen it.
+ldconfig -p 2>/dev/null | grep -q 'libusb-1\.0\.so' || MISSING_DEBS+=(libusb-1.0-0)
+# Headless chromium renders the meshcat page in the browser test; only `make test` needs it.
+if [ "$WITH_BROWSER" = 1 ]; then
+    command -v chromium >/dev/null || MISSING_DEBS+=(chromium)
+fi
+
+if [ "${#MISSING_DEBS[@]}" -gt 0 ]; then
+    APT_CMD="apt-get install -y --no-install-recommends ${MISSING_DEBS[*]}"
+    if [ "$(id -u)" = 0 ]; then
+        SUDO=()
+    elif command -v sudo >/dev/null && sudo -n true 2>/dev/null; then
+        SUDO=(sudo -n)
+    else
+        die "missing Debian packages: ${MISSING_DEBS[*]}. Run (as root):
+    apt-get update && $APT_CMD
+then re-run this command."
+    fi
+    say "installing Debian packages: ${MISSING_DEBS[*]}"
+    export DEBIAN_FRONTEND=noninteractive
+    # Try with the package lists we have first (fast, works offline from the apt cache); if they
+    # are missing or stale (404s), refresh them once and retry.
+    if ! "${SUDO[@]}" $APT_CMD; then
+        say "apt-get install failed; running apt-get update and retrying"
+        "${SUDO[@]}" apt-get update
+        "${SUDO[@]}" $APT_CMD
+    fi
+    if [ "$WITH_BROWSER" = 1 ]; then command -v chromium >/dev/null || die "chromium still not on PATH after apt-get"; fi
+fi
+
+# ---------------------------------------------------------------------------------------------
+# 2. The venv, from the lock
+# ---------------------------------------------------------------------------------------------
+lock_sha="$(sha256sum "$LOCK" | cut -d' ' -f1)"
+proj_sha="$(sha256sum "$REPO/pyproject.toml" | cut -d' ' -f1)"
+want_stamp="$(printf 'environment.lock %s\npyproject.toml %s\n' "$lock_sha" "$proj_sha")"
+
+venv_ok() { [ -x "$VENV/bin/python" ] && "$VENV/bin/python" -c '' 2>/dev/null; }
+stamp_line() { [ -f "$STAMP" ] && grep "^$1 " "$STAMP" | cut -d' ' -f2; }
+
+if venv_ok && [ "$(cat "$STAMP" 2>/dev/null)" = "$want_stamp" ] \
+        && [ -f "$VENV/share/jupyter/kernels/lognav/kernel.json" ]; then
+    say "environment up to date ($VENV)"
+    exit 0
+fi
+
+t0=$SECONDS
+pip=("$VENV/bin/python" -m pip --disable-pip-version-check)
+
+if venv_ok && [ "$(stamp_line environment.lock)" = "$lock_sha" ]; then
+    # Same lock, only pyproject.toml (or the kernel) changed: the packages are right already.
+    say "lock unchanged; reinstalling the lognav project only"
+else
+    if [ -e "$VENV" ]; then
+        say "environment.lock changed (or .venv incomplete): rebuilding $VENV from scratch"
+        rm -rf "$VENV"
+    fi
+    say "creating $VENV with $PYTHON ($("$PYTHON" --version 2>&1))"
+    "$PYTHON" -m venv "$VENV"
+    # The pip that ships with Python 3.11 (23.x) handles everything here; only a pip too old for
+    # PEP 660 editable installs (< 21.3) is upgraded, inside the venv.
+    if ! "$VENV/bin/python" -c 'import sys, pip; sys.exit(tuple(map(int, pip.__version__.split(".")[:2])) < (21, 3))'; then
+        say "upgrading the venv's old pip"
+        "${pip[@]}" install -q --upgrade 'pip>=23.2'
+    fi
+    say "installing environment.lock (--no-deps; all pins are in the lock)"
+    # (sed drops a harmless warning that this machine's pip config repeats once per package.)
+    "${pip[@]}" install --no-deps --progress-bar off -r "$LOCK" 2>&1 \
+        | sed '/is ignored: it is neither a file nor a directory/d'
+    # Partial stamp: the packages match the lock. If a later step fails, the next run redoes only
+    # the steps after this one instead of rebuilding the venv.
+    printf 'environment.lock %s\n' "$lock_sha" > "$STAMP"
+fi
+
+say "installing lognav (editable, --no-deps --no-build-isolation)"
+"${pip[@]}" install -q --no-deps --no-build-isolation -e "$REPO"
+
+# ---------------------------------------------------------------------------------------------
+# 3. Checks and the Jupyter kernel
+# ---------------------------------------------------------------------------------------------
+say "pip check"
+"${pip[@]}" check || die "pip check failed: environment.lock is incomplete or inconsistent with pyproject.toml (add the missing pins to environment.lock)."
+
+# Import the heavy native third-party pieces once, so a missing system library shows up here
+# with a clear message rather than in the middle of a test run. (lognav itself is left to the
+# tests: work-in-progress code must not make the environment look broken.)
+"$VENV/bin/python" - <<'EOF' || die "import smoke test failed (see above). If it mentions libusb-1.0.so.0: apt-get install -y --no-install-recommends libusb-1.0-0"
+import torch, open3d, pybullet, meshcat  # noqa: F401
+assert torch.__version__.startswith("2.13.0"), torch.__version__
+assert open3d.__version__ == "0.19.0", open3d.__version__
+EOF
+
+# Kernel spec under .venv/share/jupyter/kernels/lognav (found by papermill/jupyter run from the
+# venv). It carries OMP_WAIT_POLICY so notebooks run by hand behave like `make` runs.
+"$VENV/bin/python" -m ipykernel install --sys-prefix --name lognav --display-name "Python (lognav)" \
+    --env OMP_WAIT_POLICY PASSIVE --env HF_HUB_OFFLINE 1 --env TRANSFORMERS_OFFLINE 1 >/dev/null
+
+# ---------------------------------------------------------------------------------------------
+# 4. Stamp (written last: an interrupted run is redone next time)
+# ---------------------------------------------------------------------------------------------
+printf '%s\n' "$want_stamp" > "$STAMP"
+say "environment ready in $((SECONDS - t0)) s ($VENV)"
