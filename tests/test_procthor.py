@@ -78,8 +78,9 @@ def test_doors_join_rooms_and_sit_in_wall_holes(houses):
     for scene, raw in houses.values():
         walls = {w.wall_id: w for w in scene.walls}
         raw_walls = {w["id"]: w for w in raw["walls"]}
-        assert len(scene.doors) == len(raw["doors"])
-        for door, d in zip(scene.doors, raw["doors"]):
+        real_doors = [d for d in scene.doors if d.kind == "door"]
+        assert len(real_doors) == len(raw["doors"])
+        for door, d in zip(real_doors, raw["doors"]):
             assert door.door_id == d["id"]
             expected = (d["room0"], None) if d["room0"] == d["room1"] else (d["room0"], d["room1"])
             assert door.rooms == expected
@@ -119,12 +120,29 @@ def test_no_duplicate_walls(houses):
         # every raw copy is either kept or an alias of a kept wall; interior walls were merged
         kept = {w.wall_id for w in scene.walls}
         aliases = scene.metadata["wall_aliases"]
+        openings = [d for d in scene.doors if d.kind == "opening"]
         for w in raw["walls"]:
+            if w.get("empty"):
+                # open plan: no geometry, an opening between the two rooms instead
+                assert w["id"] not in kept and aliases.get(w["id"], w["id"]) not in kept
+                continue
             assert w["id"] in kept or aliases[w["id"]] in kept
         assert len(scene.walls) < len(raw["walls"])
+        n_empty_segments = len({aliases.get(w["id"], w["id"]) for w in raw["walls"] if w.get("empty")})
+        assert len(openings) == n_empty_segments
+        for o in openings:
+            assert all(r is not None for r in o.rooms) and o.rooms[0] != o.rooms[1]
         for w in scene.walls:
             assert w.thickness == pytest.approx(0.1)
             assert w.height > 2.0
+
+
+def test_every_room_is_reachable_by_the_agent(houses):
+    from lognav.scenes.procedural import unreachable_rooms
+    from lognav.sim.navigability import NavGrid
+
+    for scene, _ in houses.values():
+        assert unreachable_rooms(scene, NavGrid(scene)) == [], scene.name
 
 
 def test_category_mapping():

@@ -120,6 +120,9 @@ class Door:
     wall_id : str or None
         The wall the opening is cut into.
     height : float [m]
+    kind : {"door", "opening"}
+        ``"door"``: a doorway cut into a wall; ``"opening"``: two rooms joined with no wall between
+        them over the opening's width (open-plan kitchen and living room).
     """
 
     door_id: str
@@ -129,10 +132,13 @@ class Door:
     rooms: tuple
     wall_id: str | None = None
     height: float = 2.1
+    kind: str = "door"
 
     def __post_init__(self):
         self.position = np.asarray(self.position, dtype=float).reshape(2)
         self.rooms = tuple(self.rooms)
+        if self.kind not in ("door", "opening"):
+            raise ValueError(f"door kind must be 'door' or 'opening', got {self.kind!r}")
 
 
 @dataclass

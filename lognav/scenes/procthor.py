@@ -153,8 +153,8 @@ ASSET_TABLE: tuple[AssetType, ...] = (
     AssetType("Television", "tv", _TV, on_floor=False),
     AssetType("TV", "tv", _TV, on_floor=False),
     # bed: the box height includes the headboard (THOR bed boxes are 0.65-1.6 m tall, median 0.87)
-    AssetType("Bed", "bed", (1.6, 2.1, 0.9)),
-    AssetType("RoboTHOR_bed", "bed", (1.6, 2.1, 0.9)),
+    AssetType("Bed", "bed", (1.4, 2.0, 0.9)),
+    AssetType("RoboTHOR_bed", "bed", (1.0, 2.0, 0.9)),  # RoboTHOR's are single beds
     AssetType("RoboTHOR_hemnes_day_bed", "bed", (0.9, 2.0, 0.9)),  # IKEA HEMNES day-bed, a bed
     AssetType("Dog_Bed", None),
     # toilet
@@ -461,6 +461,51 @@ def _fit_in_room(room_poly: Polygon, usable, center, yaw, w, d) -> _Fit:
     return _Fit(c, ws, ds, True, False)
 
 
+DOOR_CLEARANCE = 0.45
+"""Depth kept free on each side of a doorway [m]; ProcTHOR's real assets never block doors."""
+
+
+def _keep_access(objects: list[SceneObject], doors: list[Door]) -> int:
+    """Shrink floor objects (about their centres) that block a doorway or overlap each other.
+
+    Our per-type sizes are generic, so an object may come out larger than THOR's real asset; in
+    THOR no door is blocked and no two pieces of furniture interpenetrate, so where ours do, the
+    generic size was wrong. Children are moved back onto their shrunk parents.
+
+    Returns
+    -------
+    int
+        Number of objects shrunk.
+    """
+    keep_out = []
+    for door in doors:
+        if door.kind != "door":
+            continue
+        u = np.array([math.cos(door.yaw), math.sin(door.yaw)])
+        n = np.array([-u[1], u[0]])
+        c, hw = door.position, door.width / 2
+        keep_out.append(Polygon([c - u * hw - n * DOOR_CLEARANCE, c + u * hw - n * DOOR_CLEARANCE,
+                                 c + u * hw + n * DOOR_CLEARANCE, c - u * hw + n * DOOR_CLEARANCE]))
+    floor = [o for o in objects if o.parent is None]
+    shrunk = set()
+    for obj in floor:
+        others = [Polygon(o.footprint()) for o in floor if o is not obj]
+        for _ in range(8):  # 0.9^7 ~ 0.48: never below half the generic size
+            shape = Polygon(obj.footprint())
+            blocked = any(shape.intersects(k) for k in keep_out) or any(shape.intersection(o).area > 1e-4 for o in others)
+            if not blocked or obj.size[0] * obj.size[1] < 0.05:
+                break
+            obj.size = np.array([obj.size[0] * 0.9, obj.size[1] * 0.9, obj.size[2]])
+            shrunk.add(obj.instance_id)
+    by_id = {o.instance_id: o for o in objects}
+    for obj in objects:
+        if obj.parent in shrunk:
+            parent = by_id[obj.parent]
+            obj.size = np.minimum(obj.size, np.append(parent.size[:2], obj.size[2]))
+            obj.position[:2] = _clamp_on_parent(obj.position[:2], obj.yaw, obj.size[0], obj.size[1], parent)
+    return len(shrunk)
+
+
 def _clamp_on_parent(center, yaw, w, d, parent: SceneObject) -> np.ndarray:
     """Move a child's centre so its footprint lies on its parent's top (as far as it can)."""
     R = _rot(parent.yaw)
@@ -495,6 +540,8 @@ class _RawWall:
     end: np.ndarray
     height: float
     exterior: bool
+    empty: bool = False
+    room_id: str | None = None
 
 
 def load_procthor(path, name: str | None = None) -> Scene:
@@ -616,10 +663,16 @@ def scene_from_procthor(data: dict, name: str, source="<dict>") -> Scene:
         end = xy[np.argmax(np.linalg.norm(xy - start, axis=1))]
         if np.linalg.norm(end - start) < 1e-3:
             rd.fail(f"{f}.polygon", "zero-length wall")
-        raw_walls[wall_id] = _RawWall(wall_id, start, end, float(pts[:, 1].max()), "exterior" in wall_id)
+        empty = raw.get("empty", False)
+        if not isinstance(empty, bool):
+            rd.fail(f"{f}.empty", f"expected true or false, got {empty!r}")
+        room_id = raw.get("roomId")
+        raw_walls[wall_id] = _RawWall(wall_id, start, end, float(pts[:, 1].max()), "exterior" in wall_id,
+                                      empty, room_id if isinstance(room_id, str) else None)
 
     kept: list[_RawWall] = []
     alias: dict[str, int] = {}  # raw wall id -> index into kept
+    copies: dict[int, list[_RawWall]] = {}
     # room copies first so the kept id is a room wall rather than an exterior back face
     for rw in sorted(raw_walls.values(), key=lambda w: w.exterior):
         for k, kw in enumerate(kept):
@@ -628,9 +681,11 @@ def scene_from_procthor(data: dict, name: str, source="<dict>") -> Scene:
             if same or flipped:
                 kw.height = max(kw.height, rw.height)
                 alias[rw.wall_id] = k
+                copies[k].append(rw)
                 break
         else:
             alias[rw.wall_id] = len(kept)
+            copies[len(kept)] = [rw]
             kept.append(_RawWall(rw.wall_id, rw.start.copy(), rw.end.copy(), rw.height, rw.exterior))
     house_height = max((w.height for w in kept), default=0.0)
     if house_height <= 0:
@@ -692,6 +747,20 @@ def scene_from_procthor(data: dict, name: str, source="<dict>") -> Scene:
         r1 = room1 if (room1 in room_polys and room1 != room0) else None
         doors.append(Door(door_id=door_id, position=w.start + u * (s + e) / 2, width=float(np.linalg.norm(b - a)),
                           yaw=math.atan2(u[1], u[0]), rooms=(r0, r1), wall_id=w.wall_id, height=top))
+
+    # "empty" walls (ProcTHOR's open plan): no geometry, an opening joining the two rooms -----------
+    open_walls = set()
+    for k, group in copies.items():
+        if not any(c.empty for c in group):
+            continue
+        open_walls.add(k)
+        joined = sorted({c.room_id for c in group if c.room_id in room_polys and not c.exterior})
+        if len(joined) == 2:
+            w = walls[k]
+            u = (w.end - w.start) / w.length
+            doors.append(Door(door_id=f"opening|{w.wall_id}", position=(w.start + w.end) / 2, width=w.length,
+                              yaw=math.atan2(u[1], u[0]), rooms=tuple(joined), wall_id=None,
+                              height=w.height, kind="opening"))
 
     # windows: metadata only ------------------------------------------------------------------------
     windows = []
@@ -816,7 +885,10 @@ def scene_from_procthor(data: dict, name: str, source="<dict>") -> Scene:
     agent = _agent_start(data)
     if agent is not None:
         metadata["agent_start"] = agent
-    scene = Scene(name=name, rooms=rooms, walls=walls, doors=doors, objects=objects, metadata=metadata)
+    stats["shrunk_for_access"] = _keep_access(objects, doors)
+    metadata["objects_shrunk_for_access"] = int(stats["shrunk_for_access"])
+    solid_walls = [w for k, w in enumerate(walls) if k not in open_walls]
+    scene = Scene(name=name, rooms=rooms, walls=solid_walls, doors=doors, objects=objects, metadata=metadata)
     return scene.validate()
 
 
