@@ -136,6 +136,10 @@ class SceneViewer:
     zmq_url : str
         ``tcp://127.0.0.1:<port>``.
     server_pid : int
+    root : meshcat.Visualizer
+        The ``lognav`` node that holds everything drawn here.
+    world_T_root : (4, 4) float
+        Its pose in the viewer: a translation by minus the house centre (the camera orbits the origin).
 
     Examples
     --------
@@ -145,8 +149,13 @@ class SceneViewer:
     """
 
     def __init__(self, scene: Scene | None = None, timeout: float = 30.0):
-        import meshcat
+        import warnings
+
         import zmq
+
+        with warnings.catch_warnings():  # meshcat 0.3.2 imports pyzmq's deprecated zmq.eventloop.ioloop
+            warnings.simplefilter("ignore", DeprecationWarning)
+            import meshcat
 
         self._proc, self.zmq_url, self.web_url = _start_loopback_server(timeout)
         atexit.register(self.close)
@@ -161,12 +170,14 @@ class SceneViewer:
             self.close()
             raise
         self.root = self.vis["lognav"]
-        """meshcat node holding everything drawn here (scene, paths, markers)."""
         self.world_T_root = np.eye(4)
-        """(4, 4) float: pose of the scene's world frame in the viewer (a translation that centres the house)."""
         self.scene = None
         if scene is not None:
-            self.draw_scene(scene)
+            try:
+                self.draw_scene(scene)
+            except BaseException:
+                self.close()
+                raise
 
     @property
     def server_pid(self) -> int:
@@ -266,12 +277,16 @@ class SceneViewer:
         """A self-contained HTML page of what is drawn (meshcat's viewer JS inlined; works offline)."""
         return self.vis.static_html()
 
-    def save_static_html(self, path):
-        """Write :meth:`static_html` to ``path`` atomically; return the path."""
+    def save_static_html(self, path, provenance: dict | None = None):
+        """Write :meth:`static_html` to ``path`` atomically; return the path.
+
+        ``provenance`` (a :func:`lognav.provenance.provenance` record) goes into a
+        ``<meta name="lognav-provenance">`` tag of the page.
+        """
         from pathlib import Path
 
         path = Path(path)
-        atomic_write_text(path, self.static_html())
+        atomic_write_text(path, _with_provenance(self.static_html(), provenance))
         return path
 
     # -- lifetime -------------------------------------------------------------------------------
@@ -323,10 +338,33 @@ def static_html(scene: Scene, paths=None, markers=None) -> str:
         return viewer.static_html()
 
 
-def save_static_html(scene: Scene, path, paths=None, markers=None):
-    """Write :func:`static_html` of ``scene`` to ``path`` atomically; return the path."""
+def _with_provenance(page: str, provenance: dict | None) -> str:
+    if provenance is None:
+        return page
+    import html
+    import json
+
+    tag = f'<meta name="lognav-provenance" content="{html.escape(json.dumps(provenance, default=str))}">'
+    return page.replace("<head>", "<head> " + tag, 1)
+
+
+def save_static_html(scene: Scene, path, paths=None, markers=None, provenance: dict | None = None):
+    """Write :func:`static_html` of ``scene`` to ``path`` atomically; return the path.
+
+    Parameters
+    ----------
+    scene : Scene
+    path : str or Path
+    paths, markers : see :func:`static_html`
+    provenance : dict, optional
+        Stored in a ``<meta name="lognav-provenance">`` tag.
+
+    Returns
+    -------
+    pathlib.Path
+    """
     from pathlib import Path
 
     path = Path(path)
-    atomic_write_text(path, static_html(scene, paths=paths, markers=markers))
+    atomic_write_text(path, _with_provenance(static_html(scene, paths=paths, markers=markers), provenance))
     return path

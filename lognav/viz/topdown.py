@@ -247,7 +247,7 @@ def plot_observation(obs, max_depth: float | None = None):
     return fig
 
 
-def save_figure(fig, path, dpi: int = 120):
+def save_figure(fig, path, dpi: int = 120, provenance: dict | None = None):
     """Write a figure (or the figure of an Axes) as an image file, atomically.
 
     Parameters
@@ -256,17 +256,25 @@ def save_figure(fig, path, dpi: int = 120):
     path : str or Path
         The format follows the suffix (``.png``, ``.pdf``, ``.svg``).
     dpi : int
+    provenance : dict, optional
+        A record from :func:`lognav.provenance.provenance`; stored as JSON in the PNG text chunk
+        ``lognav-provenance`` (PNG only; other formats ignore it).
 
     Returns
     -------
     pathlib.Path
     """
     import io
+    import json
     from pathlib import Path
 
-    figure = getattr(fig, "figure", fig) if not hasattr(fig, "savefig") else fig
+    figure = fig if hasattr(fig, "savefig") else fig.figure
     path = Path(path)
+    fmt = path.suffix.lstrip(".").lower() or "png"
+    metadata = None
+    if provenance is not None and fmt == "png":
+        metadata = {"lognav-provenance": json.dumps(provenance, default=str)}
     buf = io.BytesIO()
-    figure.savefig(buf, format=path.suffix.lstrip(".") or "png", dpi=dpi, bbox_inches="tight")
+    figure.savefig(buf, format=fmt, dpi=dpi, bbox_inches="tight", metadata=metadata)
     atomic_write_bytes(path, buf.getvalue())
     return path

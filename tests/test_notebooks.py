@@ -1,0 +1,99 @@
+"""Execute every notebook headless with papermill and small parameters; check what it writes.
+
+Each notebook needs an entry in ``NOTEBOOKS``: the small parameters that keep it quick and the files
+it must write into ``out_dir`` (always redirected to the test's temporary folder).
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+KERNEL = "lognav"
+
+NOTEBOOKS = {
+    "00_scenes.ipynb": {
+        "parameters": {"width": 160, "height": 120},
+        "outputs": {  # file name -> smallest plausible size [bytes]
+            "00_scenes_topdown_procedural.png": 20_000,
+            "00_scenes_topdown_procthor.png": 20_000,
+            "00_scenes_ego_rgbd.png": 10_000,
+            "00_scenes_meshcat.html": 1_000_000,
+        },
+    },
+}
+
+ALL = sorted(p.name for p in (REPO / "notebooks").glob("*.ipynb"))
+
+
+def _kernel_python():
+    from jupyter_client.kernelspec import KernelSpecManager, NoSuchKernel
+
+    try:
+        return KernelSpecManager().get_kernel_spec(KERNEL).argv[0]
+    except NoSuchKernel:
+        return None
+
+
+def _is_this_environment(python) -> bool:
+    """Whether ``python`` lives in this interpreter's bin folder (``python`` or ``python3`` alike)."""
+    return python is not None and Path(python).parent.resolve() == Path(sys.executable).parent.resolve()
+
+
+@pytest.fixture(scope="session")
+def kernel():
+    """The ``lognav`` Jupyter kernel, registered for this interpreter's prefix if missing."""
+    if not _is_this_environment(_kernel_python()):
+        subprocess.run([sys.executable, "-m", "ipykernel", "install", "--sys-prefix", "--name", KERNEL,
+                        "--display-name", "Python (lognav)"], check=True, capture_output=True, timeout=120)
+    found = _kernel_python()
+    if not _is_this_environment(found):
+        pytest.fail(f"Jupyter kernel {KERNEL!r} runs {found}, not this interpreter {sys.executable}: another "
+                    f"kernelspec of that name shadows the one in {sys.prefix} (see `jupyter kernelspec list`)")
+    return KERNEL
+
+
+def test_every_notebook_has_test_parameters():
+    missing = sorted(set(ALL) - set(NOTEBOOKS))
+    assert not missing, f"add small parameters and expected outputs for {missing} to NOTEBOOKS in {__file__}"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", [n for n in ALL if n in NOTEBOOKS])
+def test_notebook_runs(name, kernel, tmp_path):
+    import nbformat
+    import papermill as pm
+
+    from lognav.viz import is_blank
+
+    spec = NOTEBOOKS[name]
+    out_dir = tmp_path / "results"
+    executed = tmp_path / name
+    params = {**spec["parameters"], "out_dir": str(out_dir)}
+    try:
+        pm.execute_notebook(str(REPO / "notebooks" / name), str(executed), parameters=params, kernel_name=kernel,
+                            cwd=str(tmp_path), progress_bar=False, log_output=False, execution_timeout=600)
+    except pm.PapermillExecutionError as exc:
+        pytest.fail(f"{name} failed in cell {exc.exec_count}: {exc.ename}: {exc.evalue}")
+
+    nb = nbformat.read(executed, as_version=4)
+    errors = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []) if o.output_type == "error"]
+    assert not errors, [f"{e.ename}: {e.evalue}" for e in errors]
+    assert any("parameters" in c.metadata.get("tags", []) for c in nb.cells), "no cell tagged 'parameters'"
+    assert any("injected-parameters" in c.metadata.get("tags", []) for c in nb.cells)
+    for fname, min_size in spec["outputs"].items():
+        path = out_dir / fname
+        assert path.is_file(), f"{name} did not write {fname}"
+        assert path.stat().st_size >= min_size, f"{fname} is only {path.stat().st_size} bytes"
+        if path.suffix == ".png":
+            assert not is_blank(path), f"{fname} is blank"
+        if path.suffix == ".html":
+            assert "new MeshCat.Viewer" in path.read_text(), f"{fname} is not a meshcat page"
+    # figures are displayed inline, not only saved
+    pngs = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])
+            if "image/png" in o.get("data", {})]
+    assert pngs, f"{name} displays no figure"
