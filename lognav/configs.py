@@ -1,0 +1,52 @@
+"""Configs of every stage in one place, and the named variants (ablations) as ``replace`` entries.
+
+Each stage has a frozen dataclass with a docstring per field whose defaults are the paper's
+values where the paper (or the reference code it builds on) gives them and they run on a CPU.
+Variants are ``dataclasses.replace`` of a default, named here, so a table row or an ablation is
+one dictionary key.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from .memory.field import FieldConfig
+from .memory.occupancy import OccupancyConfig
+from .memory.query import QueryConfig
+from .scenes.procedural import HouseConfig
+from .sim.camera import CameraConfig
+from .sim.navigability import AgentConfig
+
+FIELD_CONFIGS = {
+    "default": FieldConfig(),
+    # Topo-Field's own sizes (18 levels x 8 features, 2^20 table, hidden 600, lr 1e-4): ~150 M
+    # parameters, far too slow to train per scene on two CPU cores; kept for users with time.
+    "paper_size": replace(FieldConfig(), levels=18, features_per_level=8, log2_table_size=20, scale=2.0,
+                          hidden=600, lr=1e-4, steps=20_000, max_seconds=3_600.0),
+    "tiny": replace(FieldConfig(), levels=8, log2_table_size=12, hidden=64, steps=60, batch_size=1024),
+}
+"""Neural field variants."""
+
+QUERY_CONFIGS = {
+    "default": QueryConfig(),
+    "semantic_only": replace(QueryConfig(), text_weights=(("semantic", 1.0),)),
+    "vision_only": replace(QueryConfig(), text_weights=(("vision", 1.0),), image_weights=(("vision", 1.0),)),
+}
+"""Query scoring variants (which heads answer a goal)."""
+
+DEFAULTS = {
+    "agent": AgentConfig(),
+    "camera": CameraConfig(),
+    "house": HouseConfig(),
+    "occupancy": OccupancyConfig(),
+    "field": FIELD_CONFIGS["default"],
+    "query": QUERY_CONFIGS["default"],
+}
+"""The default config of each stage."""
+
+
+def get(registry: dict, name: str):
+    """Look up a named variant with a helpful error."""
+    if name not in registry:
+        raise KeyError(f"unknown variant {name!r}; available: {', '.join(sorted(registry))}")
+    return registry[name]

@@ -1,0 +1,416 @@
+"""Instance crops rendered from houses: the image tower's training and evaluation data.
+
+A *crop* is the square image region around one object instance's mask in a rendered frame, with
+some context, resized to ``size x size`` pixels. :func:`crop_instance` is the one cropping rule,
+used both here (training/evaluation data) and by the mapping code on live frames, so the tower
+sees at run time what it was trained on.
+
+Views are drawn per object: a navigable point ``min_distance..max_distance`` metres away (agent
+height, any room: occluders and all), the camera turned towards the object with a random yaw
+offset (so the object is not always centred) and a pitch either level (the agent's camera) or
+aimed at the object's centre. Every instance visible with at least ``min_pixels`` pixels in such a
+frame gives a crop, not only the aimed-at one, so one render yields several crops.
+
+Captions follow Topo-Field's SBERT targets: ``"a {category}"`` and ``"a {category} in the {room}"``.
+
+Houses are rendered once per configuration and cached under ``.cache/encoders/crops/`` (one
+``.npz`` per house, written atomically); the cache key is a hash of the :class:`CropConfig`
+and :data:`CROP_VERSION`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..categories import OBJECT_CATEGORIES, ROOM_TYPES
+
+CROP_VERSION = 1
+"""Bump when the rendering or cropping rule changes; invalidates the crop cache."""
+
+CACHE_DIR = Path(__file__).resolve().parents[2] / ".cache" / "encoders" / "crops"
+"""Default cache folder (git-ignored)."""
+
+
+def caption(category: str, room_type: str | None = None) -> str:
+    """The SBERT caption of an object: ``"a chair"`` or ``"a chair in the dining room"``."""
+    return f"a {category}" if room_type is None else f"a {category} in the {room_type}"
+
+
+def category_captions() -> list[str]:
+    """``"a {category}"`` for the ten :data:`~lognav.categories.OBJECT_CATEGORIES`, in order."""
+    return [caption(c) for c in OBJECT_CATEGORIES]
+
+
+def room_captions() -> list[str]:
+    """``"a {category} in the {room}"``, row-major over (category, room type): 10 x 7 captions."""
+    return [caption(c, r) for c in OBJECT_CATEGORIES for r in ROOM_TYPES]
+
+
+@dataclass(frozen=True)
+class CropConfig:
+    """How crops are rendered and cut out."""
+
+    size: int = 64
+    """Side of the square crop [px]."""
+    render_width: int = 320
+    """Width of the rendered frame the crops are cut from [px]."""
+    render_height: int = 240
+    """Height of the rendered frame [px]."""
+    hfov_deg: float = 79.0
+    """Horizontal field of view of the frame [deg] (the agent's camera)."""
+    context: float = 0.15
+    """Margin added on each side of the mask's bounding box, as a fraction of its longer side."""
+    min_pixels: int = 300
+    """Instances with fewer visible pixels in the frame give no crop."""
+    views_per_object: int = 3
+    """Aimed views rendered per object of the house."""
+    min_distance: float = 0.7
+    """Closest camera distance to the object's centre [m]."""
+    max_distance: float = 3.5
+    """Farthest camera distance to the object's centre [m]."""
+    yaw_jitter_deg: float = 25.0
+    """Largest offset of the camera heading from the object's bearing [deg]."""
+    level_fraction: float = 0.5
+    """Fraction of views with a level camera (pitch 0, as the agent's); the rest aim at the object."""
+    tries_per_view: int = 6
+    """Viewpoints tried per aimed view before giving up (the object may be occluded)."""
+    all_visible: bool = True
+    """Also crop every other instance visible in an aimed view."""
+
+    def key(self) -> str:
+        """Short hash naming the cache folder of this configuration."""
+        text = json.dumps({"version": CROP_VERSION, **asdict(self)}, sort_keys=True)
+        return hashlib.sha1(text.encode()).hexdigest()[:12]
+
+
+@dataclass
+class CropSet:
+    """Crops of one or more houses, as parallel arrays.
+
+    Attributes
+    ----------
+    images : (n, s, s, 3) uint8
+    category : (n,) int
+        Index into :data:`~lognav.categories.OBJECT_CATEGORIES`.
+    room : (n,) int
+        Index into :data:`~lognav.categories.ROOM_TYPES` of the object's room (-1: unknown).
+    instance : (n,) int
+        Instance id within its house.
+    house : (n,) int
+        House seed.
+    view : (n,) int
+        Index of the rendered frame within its house (crops of one frame share it).
+    target : (n,) bool
+        Whether the frame was aimed at this instance.
+    pixels : (n,) int
+        Visible mask pixels in the frame.
+    distance : (n,) float
+        Camera-to-object-centre distance, horizontal [m].
+    """
+
+    images: np.ndarray
+    category: np.ndarray
+    room: np.ndarray
+    instance: np.ndarray
+    house: np.ndarray
+    view: np.ndarray
+    target: np.ndarray
+    pixels: np.ndarray
+    distance: np.ndarray
+    meta: dict = field(default_factory=dict)
+
+    FIELDS = ("images", "category", "room", "instance", "house", "view", "target", "pixels", "distance")
+
+    def __len__(self) -> int:
+        return len(self.category)
+
+    def subset(self, keep) -> "CropSet":
+        """The crops selected by a boolean mask or index array."""
+        return CropSet(*(getattr(self, f)[keep] for f in self.FIELDS), meta=dict(self.meta))
+
+    @classmethod
+    def concat(cls, sets: list["CropSet"], meta: dict | None = None) -> "CropSet":
+        if not sets:
+            raise ValueError("no crop sets to concatenate")
+        return cls(*(np.concatenate([getattr(s, f) for s in sets]) for f in cls.FIELDS), meta=meta or {})
+
+    @property
+    def instance_key(self) -> np.ndarray:
+        """(n,) int64: ``house * 100_000 + instance``, unique across houses."""
+        return self.house.astype(np.int64) * 100_000 + self.instance
+
+    @classmethod
+    def empty(cls, size: int) -> "CropSet":
+        z = np.zeros(0, np.int32)
+        return cls(np.zeros((0, size, size, 3), np.uint8), z, z, z, z, z, np.zeros(0, bool), z, np.zeros(0, np.float32))
+
+
+# -- the cropping rule -------------------------------------------------------------------------
+def crop_box(mask: np.ndarray, context: float = 0.15) -> tuple[int, int, int, int] | None:
+    """Square box around a mask: ``(row0, col0, side, side)`` [px], may reach outside the image.
+
+    Parameters
+    ----------
+    mask : (h, w) bool
+    context : float
+        Margin on each side as a fraction of the bounding box's longer side.
+    """
+    rows = np.flatnonzero(mask.any(1))
+    cols = np.flatnonzero(mask.any(0))
+    if len(rows) == 0:
+        return None
+    r0, r1, c0, c1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
+    side = int(np.ceil(max(r1 - r0, c1 - c0) * (1.0 + 2.0 * context)))
+    side = max(side, 4)
+    rc, cc = (r0 + r1) / 2.0, (c0 + c1) / 2.0
+    return int(round(rc - side / 2.0)), int(round(cc - side / 2.0)), side, side
+
+
+def crop_instance(rgb: np.ndarray, mask: np.ndarray, size: int = 64, context: float = 0.15) -> np.ndarray | None:
+    """Cut the square region around ``mask`` out of ``rgb`` and resize it.
+
+    The square keeps the object's aspect ratio (shape is the cue; colour is not, see DESIGN.md);
+    parts of the square outside the frame are black.
+
+    Parameters
+    ----------
+    rgb : (h, w, 3) uint8
+    mask : (h, w) bool
+        The instance's pixels.
+    size : int
+        Output side [px].
+    context : float
+        See :func:`crop_box`.
+
+    Returns
+    -------
+    (size, size, 3) uint8, or None if the mask is empty
+    """
+    from PIL import Image
+
+    box = crop_box(mask, context)
+    if box is None:
+        return None
+    r0, c0, side, _ = box
+    h, w = mask.shape
+    canvas = np.zeros((side, side, 3), np.uint8)
+    rs, re = max(r0, 0), min(r0 + side, h)
+    cs, ce = max(c0, 0), min(c0 + side, w)
+    canvas[rs - r0:re - r0, cs - c0:ce - c0] = rgb[rs:re, cs:ce]
+    # PIL's bilinear resize filters over the source footprint when shrinking (no aliasing)
+    return np.asarray(Image.fromarray(canvas).resize((size, size), Image.BILINEAR))
+
+
+def crops_of_observation(obs, size: int = 64, context: float = 0.15, min_pixels: int = 300,
+                         instance_ids=None) -> dict[int, np.ndarray]:
+    """Crops of every instance visible in a rendered frame.
+
+    Parameters
+    ----------
+    obs : lognav.sim.camera.Observation
+    size, context : see :func:`crop_instance`
+    min_pixels : int
+        Instances with fewer visible pixels are skipped.
+    instance_ids : iterable of int, optional
+        Only these instances.
+
+    Returns
+    -------
+    dict
+        ``instance_id -> (size, size, 3) uint8``.
+    """
+    ids, counts = np.unique(obs.instance, return_counts=True)
+    out = {}
+    wanted = None if instance_ids is None else set(int(i) for i in instance_ids)
+    for iid, n in zip(ids, counts):
+        if iid <= 0 or n < min_pixels or (wanted is not None and int(iid) not in wanted):
+            continue
+        out[int(iid)] = crop_instance(obs.rgb, obs.instance == iid, size, context)
+    return out
+
+
+# -- rendering houses ------------------------------------------------------------------------------
+def _room_index(scene, obj) -> int:
+    if obj.room_id is None:
+        return -1
+    try:
+        return ROOM_TYPES.index(scene.room(obj.room_id).room_type)
+    except (KeyError, ValueError):
+        return -1
+
+
+def house_crops(seed: int, config: CropConfig | None = None, scene=None, grid=None) -> CropSet:
+    """Render the crops of one procedural house.
+
+    Parameters
+    ----------
+    seed : int
+        House seed (:func:`lognav.scenes.procedural.generate_house`); also seeds the viewpoints,
+        so the result is a pure function of ``seed`` and ``config``.
+    config : CropConfig
+    scene, grid : Scene, NavGrid, optional
+        Reused if given (``scene`` must then be ``generate_house(seed)``).
+
+    Returns
+    -------
+    CropSet
+    """
+    from ..scenes.procedural import generate_house
+    from ..sim.camera import AGENT_CAMERA_HEIGHT, Camera, CameraConfig, camera_pose
+    from ..sim.navigability import NavGrid
+
+    cfg = config or CropConfig()
+    scene = scene if scene is not None else generate_house(seed)
+    grid = grid if grid is not None else NavGrid(scene)
+    camera = Camera(scene, CameraConfig(width=cfg.render_width, height=cfg.render_height, hfov_deg=cfg.hfov_deg))
+    rng = np.random.default_rng([int(seed), 7_919])  # 7919: salt, so viewpoints differ from episode draws
+    xs, ys = grid.cell_centers()
+    comp = grid.largest_component
+    objects = {o.instance_id: o for o in scene.objects}
+    rows = {k: [] for k in CropSet.FIELDS}
+    n_views = 0
+    for obj in scene.objects:
+        d = np.hypot(xs - obj.position[0], ys - obj.position[1])
+        cells = np.argwhere(comp & (d >= cfg.min_distance) & (d <= cfg.max_distance))
+        if len(cells) == 0:
+            continue
+        for _ in range(cfg.views_per_object):
+            for _try in range(cfg.tries_per_view):
+                xy = grid.to_world(cells[rng.integers(len(cells))])[0]
+                bearing = float(np.arctan2(obj.position[1] - xy[1], obj.position[0] - xy[0]))
+                yaw = bearing + np.deg2rad(rng.uniform(-cfg.yaw_jitter_deg, cfg.yaw_jitter_deg))
+                if rng.random() < cfg.level_fraction:
+                    pitch = 0.0
+                else:
+                    target_z = obj.position[2] + obj.size[2] / 2
+                    pitch = float(np.arctan2(target_z - AGENT_CAMERA_HEIGHT, np.hypot(*(obj.position[:2] - xy))))
+                    pitch += float(rng.uniform(-0.1, 0.1))
+                obs = camera.render(camera_pose(xy[0], xy[1], yaw, pitch=pitch))
+                if (obs.instance == obj.instance_id).sum() >= cfg.min_pixels:
+                    break
+            else:
+                continue  # occluded from every viewpoint tried
+            wanted = None if cfg.all_visible else [obj.instance_id]
+            for iid, img in crops_of_observation(obs, cfg.size, cfg.context, cfg.min_pixels, wanted).items():
+                other = objects[iid]
+                rows["images"].append(img)
+                rows["category"].append(OBJECT_CATEGORIES.index(other.category))
+                rows["room"].append(_room_index(scene, other))
+                rows["instance"].append(iid)
+                rows["house"].append(int(seed))
+                rows["view"].append(n_views)
+                rows["target"].append(iid == obj.instance_id)
+                rows["pixels"].append(int((obs.instance == iid).sum()))
+                rows["distance"].append(float(np.hypot(*(other.position[:2] - xy))))
+            n_views += 1
+    if not rows["images"]:
+        return CropSet.empty(cfg.size)
+    dtypes = {"images": np.uint8, "target": bool, "distance": np.float32}
+    return CropSet(*(np.asarray(rows[f], dtype=dtypes.get(f, np.int32)) for f in CropSet.FIELDS),
+                   meta={"houses": [int(seed)], "n_views": n_views})
+
+
+def _save_npz(path: Path, crops: CropSet) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+    os.close(fd)
+    with open(tmp, "wb") as fh:
+        np.savez(fh, **{f: getattr(crops, f) for f in CropSet.FIELDS})
+    os.replace(tmp, path)  # atomic: a reader never sees half a file
+
+
+def _load_npz(path: Path) -> CropSet:
+    with np.load(path) as data:
+        return CropSet(*(data[f] for f in CropSet.FIELDS))
+
+
+def _cached_house(args) -> CropSet:
+    seed, cfg, cache_dir = args
+    os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+    if cache_dir is None:
+        return house_crops(seed, cfg)
+    path = Path(cache_dir) / cfg.key() / f"house_{seed}.npz"
+    if path.exists():
+        try:
+            return _load_npz(path)
+        except (OSError, ValueError, KeyError):
+            pass  # a damaged file: render again
+    crops = house_crops(seed, cfg)
+    _save_npz(path, crops)
+    return crops
+
+
+def load_crops(seeds, config: CropConfig | None = None, cache_dir=CACHE_DIR, workers: int = 1,
+               progress: bool = True, desc: str = "rendering crops") -> CropSet:
+    """Crops of many procedural houses, rendered once and cached.
+
+    Parameters
+    ----------
+    seeds : iterable of int
+        House seeds.
+    config : CropConfig
+    cache_dir : path or None
+        Per-house cache root; None renders without caching.
+    workers : int
+        Processes rendering houses in parallel (results do not depend on it).
+    progress : bool
+        Show a tqdm bar.
+
+    Returns
+    -------
+    CropSet
+        In the order of ``seeds``; ``meta["houses"]`` lists them.
+    """
+    from tqdm import tqdm
+
+    cfg = config or CropConfig()
+    seeds = [int(s) for s in seeds]
+    jobs = [(s, cfg, None if cache_dir is None else str(cache_dir)) for s in seeds]
+    if workers > 1:
+        import multiprocessing as mp
+
+        with mp.get_context("spawn").Pool(workers) as pool:
+            parts = list(tqdm(pool.imap(_cached_house, jobs), total=len(jobs), desc=desc, disable=not progress))
+    else:
+        parts = [_cached_house(j) for j in tqdm(jobs, desc=desc, disable=not progress)]
+    return CropSet.concat(parts, meta={"houses": seeds, "config": asdict(cfg), "key": cfg.key()})
+
+
+def goal_view_crop(scene, grid, instance_id: int, rng, config: CropConfig | None = None, camera=None):
+    """The crop of an instance in an image-goal view (:func:`lognav.eval.episodes.goal_view_pose`).
+
+    Parameters
+    ----------
+    scene : Scene
+    grid : NavGrid
+    instance_id : int
+    rng : numpy.random.Generator
+    config : CropConfig
+        Frame size and cropping rule.
+    camera : Camera, optional
+        Renders at ``config``'s frame size; built if not given.
+
+    Returns
+    -------
+    (s, s, 3) uint8, or None if no navigable point 1-2 m away sees the instance
+    """
+    from ..eval.episodes import goal_view_pose
+    from ..sim.camera import Camera, CameraConfig
+
+    cfg = config or CropConfig()
+    camera = camera or Camera(scene, CameraConfig(width=cfg.render_width, height=cfg.render_height, hfov_deg=cfg.hfov_deg))
+    pose = goal_view_pose(scene, grid, instance_id, rng, camera=camera)
+    if pose is None:
+        return None
+    obs = camera.render(pose)
+    mask = obs.instance == instance_id
+    if mask.sum() < 4:
+        return None
+    return crop_instance(obs.rgb, mask, cfg.size, cfg.context)
