@@ -16,39 +16,6 @@ import numpy as np
 from ..categories import OBJECT_CATEGORIES
 
 
-def crop_around_mask(rgb: np.ndarray, mask: np.ndarray, size: int = 64, context: float = 0.15) -> np.ndarray | None:
-    """A square crop of ``rgb`` around the true pixels of ``mask``, resized to ``size``.
-
-    Parameters
-    ----------
-    rgb : (h, w, 3) uint8
-    mask : (h, w) bool
-    size : int [px]
-    context : float
-        Extra border as a share of the box side.
-
-    Returns
-    -------
-    (size, size, 3) uint8, or None if the mask is empty
-    """
-    from PIL import Image
-
-    rows, cols = np.nonzero(mask)
-    if len(rows) == 0:
-        return None
-    r0, r1, c0, c1 = rows.min(), rows.max() + 1, cols.min(), cols.max() + 1
-    side = max(r1 - r0, c1 - c0) * (1 + 2 * context)
-    rc, cc = (r0 + r1) / 2, (c0 + c1) / 2
-    top, left = int(round(rc - side / 2)), int(round(cc - side / 2))
-    side = int(round(side))
-    h, w = mask.shape
-    padded = np.zeros((side, side, 3), np.uint8)
-    sr0, sc0 = max(top, 0), max(left, 0)
-    sr1, sc1 = min(top + side, h), min(left + side, w)
-    padded[sr0 - top:sr1 - top, sc0 - left:sc1 - left] = rgb[sr0:sr1, sc0:sc1]
-    return np.asarray(Image.fromarray(padded).resize((size, size), Image.BILINEAR))
-
-
 @dataclass
 class Track:
     """One observed object (a mask track).

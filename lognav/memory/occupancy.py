@@ -33,7 +33,8 @@ class OccupancyConfig:
     min_hits: int = 2
     """Obstacle hits before a cell counts as occupied (rejects single stray points)."""
     pixel_stride: int = 4
-    """Use every n-th pixel row and column."""
+    """Use every n-th pixel row and column of a 640 px wide image (scaled with the width, so a
+    smaller image keeps the same angular sampling)."""
     agent_radius: float = 0.18
     """Robot radius used by :meth:`OccupancyMap.traversable` [m]."""
     margin: float = 2.0
@@ -110,7 +111,7 @@ class OccupancyMap:
         world_T_cam : (4, 4) float
         """
         cfg = self.config
-        s = cfg.pixel_stride
+        s = max(1, int(round(cfg.pixel_stride * depth.shape[1] / 640)))
         d = depth[::s, ::s]
         h, w = d.shape
         v, u = np.mgrid[0:h, 0:w]
@@ -143,15 +144,23 @@ class OccupancyMap:
         cols = np.nonzero(np.isfinite(reach) & (reach > 0))[0]
         if len(cols) == 0:
             return
-        # direction of each column on the floor: the mean of its valid points (or of all pixels)
+        # direction of each column on the floor: the mean of its valid points
         weights = valid[:, cols, None].astype(float)
         mean_pts = (pts[:, cols] * weights).sum(0) / np.maximum(weights.sum(0), 1)
-        direction = mean_pts - cam_xy
-        direction /= np.maximum(np.linalg.norm(direction, axis=1, keepdims=True), 1e-9)
-        steps = np.arange(0.0, reach[cols].max() + 1e-9, self.resolution * 0.5)
+        angle = np.unwrap(np.arctan2(mean_pts[:, 1] - cam_xy[1], mean_pts[:, 0] - cam_xy[0]))
+        order = np.argsort(angle)
+        angle, col_reach = angle[order], reach[cols][order]
+        # rays at an angular step fine enough to leave no gap between them at the farthest reach;
+        # each ray takes the shorter reach of the two columns around it (never carves past an edge)
+        step = 0.5 * self.resolution / max(float(col_reach.max()), self.resolution)
+        rays = np.arange(angle[0], angle[-1] + 1e-12, step) if len(angle) > 1 else angle
+        k = np.clip(np.searchsorted(angle, rays), 1, max(len(angle) - 1, 1))
+        ray_reach = np.minimum(col_reach[k - 1], col_reach[np.minimum(k, len(angle) - 1)]) if len(angle) > 1 else col_reach
+        direction = np.stack([np.cos(rays), np.sin(rays)], 1)
+        steps = np.arange(0.0, ray_reach.max() + 1e-9, self.resolution * 0.5)
         samples = cam_xy + direction[:, None, :] * steps[None, :, None]
-        keep = steps[None, :] <= reach[cols][:, None]
-        cells = self.to_cells(samples[keep])
+        keep = steps[None, :] <= ray_reach[:, None]
+        cells = np.concatenate([self.to_cells(samples[keep]), self.to_cells(pts[floor])])
         free = np.zeros(self.shape, bool)
         free[cells[:, 0], cells[:, 1]] = True
         self.free_count += free
@@ -180,7 +189,8 @@ class OccupancyMap:
         list of (n, 2) int ``(row, col)`` arrays, clusters with at least ``min_size`` cells
         """
         g = self.grid
-        unknown = g == UNKNOWN
+        # a cell hit once is a surface seen at its edge, not unexplored space
+        unknown = (g == UNKNOWN) & (self.hits == 0)
         edge = (g == FREE) & ndimage.binary_dilation(unknown, structure=np.ones((3, 3)))
         labels, n = ndimage.label(edge, structure=np.ones((3, 3)))
         clusters = [np.argwhere(labels == k) for k in range(1, n + 1)]
