@@ -201,7 +201,7 @@ def train_field(data: FieldTrainingData, config: FieldConfig | None = None, boun
         total.backward()
         optimiser.step()
         if step % 50 == 0 or step == cfg.steps - 1:
-            history.append({"step": step, **{k: round(float(v), 4) for k, v in losses.items()}})
+            history.append({"step": step, **{k: round(float(v.detach()), 4) for k, v in losses.items()}})
             bar.set_postfix(loss=f"{float(total):.3f}")
         if time.perf_counter() - t0 > cfg.max_seconds:
             reason = "time"

@@ -1,0 +1,263 @@
+"""From a posed RGB-D recording to the scene memory (the map bundle), cached by content.
+
+Pipeline (all from what the robot recorded; no ground truth):
+
+1. occupancy from depth (:mod:`lognav.memory.occupancy`);
+2. object tracks: crops of the segmenter's masks through the image tower, named zero-shot
+   (:mod:`lognav.memory.observations`);
+3. the topometric graph G from the occupancy, rooms typed from the tracks inside them
+   (:mod:`lognav.memory.topology`);
+4. the neural field F trained on back-projected points: vision targets = the track's embedding,
+   semantic targets = "{label} in the {room}", region targets = the room type
+   (:mod:`lognav.memory.field`);
+5. P*: a voxel-uniform sample of the observed surface points, scored by queries.
+
+:func:`build_map` runs it; :func:`cached_map` keys the result by the recording's content, the
+configs and the encoder, so notebooks and tables reuse one map per scene.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import time
+from dataclasses import asdict, dataclass, field as dc_field
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from ..provenance import REPO_ROOT
+from .field import FieldConfig, FieldTrainingData, train_field
+from .occupancy import OccupancyConfig, OccupancyMap
+
+CACHE_DIR = REPO_ROOT / ".cache" / "maps"
+
+
+@dataclass(frozen=True)
+class MappingConfig:
+    """Parameters of the mapping pipeline."""
+
+    frame_stride: int = 1
+    """Use every n-th recorded frame."""
+    point_stride: int = 4
+    """Back-project every n-th pixel row and column for the field's training points."""
+    min_mask_pixels: int = 150
+    """Masks smaller than this (at the recording resolution) are not cropped."""
+    crop_size: int = 64
+    """Side of the crops fed to the image tower [px]."""
+    max_crops_per_track: int = 24
+    """Crops encoded per track (spread over its frames)."""
+    max_training_points: int = 400_000
+    """Training points kept (uniformly subsampled)."""
+    query_voxel: float = 0.1
+    """Voxel size of the query sample P* [m]."""
+    max_query_points: int = 100_000
+    """Cap on P*."""
+    ceiling_height: float = 2.3
+    """Points above this are ceiling (not queried) [m]."""
+    floor_height: float = 0.05
+    """Points below this are floor [m]."""
+    occupancy: OccupancyConfig = OccupancyConfig()
+    """Occupancy mapping."""
+    field: FieldConfig = FieldConfig()
+    """Neural field."""
+
+
+def _backproject(depth, K, world_T_cam, stride):
+    v, u = np.mgrid[0:depth.shape[0]:stride, 0:depth.shape[1]:stride]
+    z = depth[v, u]
+    ok = z > 0
+    v, u, z = v[ok], u[ok], z[ok]
+    p_cam = np.stack([(u + 0.5 - K[0, 2]) / K[0, 0] * z, (v + 0.5 - K[1, 2]) / K[1, 1] * z, z], 1)
+    return p_cam @ world_T_cam[:3, :3].T + world_T_cam[:3, 3], z, v, u
+
+
+def _voxel_sample(points: np.ndarray, voxel: float, cap: int, rng) -> np.ndarray:
+    keys = np.floor(points / voxel).astype(np.int64)
+    _, first = np.unique(keys, axis=0, return_index=True)
+    sample = points[np.sort(first)]
+    if len(sample) > cap:
+        sample = sample[rng.choice(len(sample), cap, replace=False)]
+    return sample
+
+
+def build_map(recording, encoder=None, config: MappingConfig | None = None, progress: bool = True):
+    """Build the scene memory from a recording.
+
+    Parameters
+    ----------
+    recording : lognav.explore.recording.Recording or path
+    encoder : Encoder or name, optional (default: the package's image tower + Sentence-BERT)
+    config : MappingConfig
+
+    Returns
+    -------
+    lognav.memory.bundle.MapBundle
+    """
+    from ..encoders import load_encoder
+    from ..explore.recording import Recording
+    from .bundle import MapBundle
+    from .observations import label_tracks
+    from .topology import build_topology
+    from ..encoders.crops import crop_instance
+
+    cfg = config or MappingConfig()
+    rec = recording if isinstance(recording, Recording) else Recording(recording)
+    encoder = load_encoder(encoder)
+    rng = np.random.default_rng(cfg.field.seed)
+    durations = {}
+    t0 = time.perf_counter()
+    occupancy = OccupancyMap(cfg.occupancy)
+    pts, depths, tracks_of_pts = [], [], []
+    crops, track_points = {}, {}
+    frame_ids = range(0, len(rec), cfg.frame_stride)
+    for i in tqdm(frame_ids, desc="frames", disable=not progress, leave=False):
+        frame = rec.frame(i)
+        occupancy.integrate(frame.depth, rec.intrinsics, frame.world_T_cam)
+        p, z, v, u = _backproject(frame.depth, rec.intrinsics, frame.world_T_cam, cfg.point_stride)
+        track = frame.masks[v, u] if frame.masks is not None else np.zeros(len(z), np.int32)
+        pts.append(p.astype(np.float32)); depths.append(z.astype(np.float32)); tracks_of_pts.append(track.astype(np.int32))
+        if frame.masks is None:
+            continue
+        ids, counts = np.unique(frame.masks[frame.masks > 0], return_counts=True)
+        for t, n in zip(ids, counts):
+            if n < cfg.min_mask_pixels:
+                continue
+            crop = crop_instance(frame.rgb, frame.masks == t, cfg.crop_size)
+            if crop is not None:
+                crops.setdefault(int(t), []).append(crop)
+    points = np.concatenate(pts)
+    depth = np.concatenate(depths)
+    track_ids = np.concatenate(tracks_of_pts)
+    durations["frames"] = time.perf_counter() - t0
+    # crops: keep an even spread over each track's views
+    for t, cs in crops.items():
+        if len(cs) > cfg.max_crops_per_track:
+            keep = np.linspace(0, len(cs) - 1, cfg.max_crops_per_track).round().astype(int)
+            crops[t] = [cs[k] for k in keep]
+    for t in crops:
+        track_points[t] = points[track_ids == t]
+    t1 = time.perf_counter()
+    tracks = label_tracks(crops, track_points, encoder)
+    durations["tracks"] = time.perf_counter() - t1
+    t1 = time.perf_counter()
+    observations = [(float(tr.centroid[0]), float(tr.centroid[1]), tr.label, tr.confidence) for tr in tracks]
+    graph = build_topology(occupancy, observations)
+    durations["graph"] = time.perf_counter() - t1
+
+    # training targets
+    t1 = time.perf_counter()
+    keep = (points[:, 2] < cfg.ceiling_height)
+    points, depth, track_ids = points[keep], depth[keep], track_ids[keep]
+    if len(points) > cfg.max_training_points:
+        sel = rng.choice(len(points), cfg.max_training_points, replace=False)
+        points, depth, track_ids = points[sel], depth[sel], track_ids[sel]
+    room_types = room_types_at(graph, points[:, :2])  # (n,) str, "" outside every region
+    structure = np.where(points[:, 2] < cfg.floor_height, "floor", "wall")
+    by_track = {tr.track_id: tr for tr in tracks}
+    labels = np.array([by_track[t].label if t in by_track else s for t, s in zip(track_ids, structure)])
+    vision_keys = [f"a {k}" for k in ("wall", "floor")]
+    vision_vectors = list(encoder.encode_text(vision_keys))
+    vision_index = {("structure", "wall"): 0, ("structure", "floor"): 1}
+    for tr in tracks:
+        vision_index[("track", tr.track_id)] = len(vision_vectors)
+        vision_vectors.append(tr.embedding)
+    vision_ids = np.array([vision_index[("track", t)] if t in by_track else vision_index[("structure", s)]
+                           for t, s in zip(track_ids, structure)])
+    semantic_text = np.array([f"{lab} in the {room}" if room else lab for lab, room in zip(labels, room_types)])
+    sem_keys, sem_ids = np.unique(semantic_text, return_inverse=True)
+    region_text = np.array([f"a {room}" if room else "outside" for room in room_types])
+    reg_keys, reg_ids = np.unique(region_text, return_inverse=True)
+    targets = {"vision": np.asarray(vision_vectors, np.float32), "semantic": encoder.encode_text(list(sem_keys)),
+               "region": encoder.encode_text(list(reg_keys))}
+    target_ids = {"vision": vision_ids, "semantic": sem_ids.astype(np.int64), "region": reg_ids.astype(np.int64)}
+    inst = [tr for tr in tracks if tr.instance_embedding is not None]
+    if inst:
+        inst_index = {tr.track_id: k for k, tr in enumerate(inst)}
+        targets["instance"] = np.stack([tr.instance_embedding for tr in inst]).astype(np.float32)
+        target_ids["instance"] = np.array([inst_index.get(t, -1) for t in track_ids], np.int64)
+    data = FieldTrainingData(points, depth, targets, target_ids)
+    durations["targets"] = time.perf_counter() - t1
+    field_net, field_log = train_field(data, cfg.field, progress=progress)
+    durations["field"] = field_log["seconds"]
+    query_points = _voxel_sample(points[points[:, 2] >= cfg.floor_height], cfg.query_voxel, cfg.max_query_points, rng)
+    durations["total"] = time.perf_counter() - t0
+    bundle = MapBundle(
+        field=field_net, graph=graph.to_dict(), occupancy=occupancy, points=query_points,
+        intrinsics=rec.intrinsics, encoder={"name": encoder.name},
+        tracks=[{"track_id": tr.track_id, "label": tr.label, "confidence": round(tr.confidence, 4),
+                 "centroid": np.round(tr.centroid, 3).tolist(), "n_views": tr.n_views} for tr in tracks],
+        metadata={"recording": str(rec.folder), "scene": rec.meta.get("scene"), "frames_used": len(frame_ids),
+                  "durations_s": {k: round(v, 2) for k, v in durations.items()}, "field_log": field_log,
+                  "mapping_config": _config_dict(cfg)},
+    )
+    return bundle
+
+
+def room_types_at(graph, xy: np.ndarray) -> np.ndarray:
+    """(n,) str: the room type of the region under each 2D point (``""`` outside every region)."""
+    out = np.full(len(xy), "", dtype=object)
+    if graph.labels is None or not graph.labels.size:
+        return np.array([graph.graph.nodes[r]["room_type"] if (r := graph.region_of(p)) else "" for p in xy], dtype=object)
+    rc = np.floor((xy - graph.origin) / graph.resolution).astype(int)[:, ::-1]
+    inside = (rc[:, 0] >= 0) & (rc[:, 0] < graph.labels.shape[0]) & (rc[:, 1] >= 0) & (rc[:, 1] < graph.labels.shape[1])
+    label = np.zeros(len(xy), int)
+    label[inside] = graph.labels[rc[inside, 0], rc[inside, 1]]
+    for k in np.unique(label):
+        rid = f"region_{k - 1}"
+        if k > 0 and rid in graph.graph:
+            out[label == k] = graph.graph.nodes[rid].get("room_type", "") or ""
+    return out
+
+
+def _config_dict(cfg: MappingConfig) -> dict:
+    return json.loads(json.dumps(asdict(cfg), default=str))
+
+
+def recording_digest(folder) -> str:
+    """sha256 over a recording's meta, poses and image files (its content, not its path)."""
+    folder = Path(folder)
+    h = hashlib.sha256()
+    for name in ("meta.json", "poses.jsonl"):
+        h.update((folder / name).read_bytes())
+    for sub in ("rgb", "depth", "masks"):
+        for p in sorted((folder / sub).glob("*.png")) if (folder / sub).exists() else []:
+            h.update(p.name.encode())
+            h.update(p.read_bytes())
+    return h.hexdigest()
+
+
+def cached_map(recording_folder, encoder=None, config: MappingConfig | None = None, cache_dir=None,
+               progress: bool = True):
+    """:func:`build_map`, reusing a bundle built before from the same content.
+
+    The key hashes the recording's files, the mapping config, the encoder name and its weights
+    file (if it has one), so any change rebuilds.
+
+    Returns
+    -------
+    (MapBundle, Path of the cached bundle)
+    """
+    from ..encoders import load_encoder
+    from .bundle import BundleError, load_bundle
+
+    cfg = config or MappingConfig()
+    encoder = load_encoder(encoder)
+    h = hashlib.sha256()
+    h.update(recording_digest(recording_folder).encode())
+    h.update(json.dumps(_config_dict(cfg), sort_keys=True).encode())
+    h.update(str(encoder.name).encode())
+    weights = getattr(encoder, "weights_path", None)
+    if weights and Path(weights).exists():
+        h.update(Path(weights).read_bytes())
+    cache_dir = Path(cache_dir or CACHE_DIR)
+    path = cache_dir / f"{h.hexdigest()[:24]}.lognav-map"
+    if path.exists():
+        try:
+            return load_bundle(path), path
+        except BundleError:
+            path.unlink()  # a corrupted cache entry is rebuilt
+    bundle = build_map(recording_folder, encoder, cfg, progress)
+    bundle.save(path)
+    return bundle, path
