@@ -18,7 +18,13 @@ from pathlib import Path
 
 from .errors import LognavError
 
-BENCHMARKS = {"render": "lognav.bench.render"}
+BENCHMARKS = {
+    "render": "lognav.bench.render",
+    "topology": "lognav.bench.topology",
+    "mapping": "lognav.bench.mapping",
+    "query": "lognav.bench.query",
+    "encoders": "lognav.bench.encoders",
+}
 
 
 def _bench(args) -> int:
@@ -30,10 +36,14 @@ def _bench(args) -> int:
     module = importlib.import_module(BENCHMARKS[args.name])
     kwargs = {"out_dir": args.out_dir}
     if args.frames:
+        if args.name != "render":
+            print("--frames applies to the render benchmark only", file=sys.stderr)
+            return 2
         kwargs["n_frames"] = args.frames
     figures = module.run(**kwargs)
-    width = max(len(k) for k in figures)
-    for key, value in figures.items():
+    flat = {k: v for k, v in figures.items() if not isinstance(v, (dict, list))}
+    width = max(len(k) for k in flat)
+    for key, value in flat.items():
         print(f"{key:<{width}}  {value}")
     print(f"-> {Path(args.out_dir) / (args.name + '.json')}")
     return 0

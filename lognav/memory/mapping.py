@@ -261,3 +261,57 @@ def cached_map(recording_folder, encoder=None, config: MappingConfig | None = No
     bundle = build_map(recording_folder, encoder, cfg, progress)
     bundle.save(path)
     return bundle, path
+
+
+RECORDINGS_DIR = REPO_ROOT / ".cache" / "recordings"
+
+
+def map_scene(scene, exploration=None, mapping: MappingConfig | None = None, encoder=None, seed: int = 0,
+              cache_dir=None, progress: bool = True) -> dict:
+    """Explore a house and build its memory, reusing cached recordings and maps.
+
+    The recording is keyed by the scene's content, the exploration config and the seed; the map
+    by the recording's content, the mapping config and the encoder (:func:`cached_map`).
+
+    Parameters
+    ----------
+    scene : Scene
+    exploration : lognav.explore.frontier.ExplorationConfig, optional
+    mapping : MappingConfig, optional
+    encoder : Encoder or name, optional
+    seed : int
+        Seed of the exploration start pose.
+    cache_dir : path, optional
+        Root of the caches (default ``<repo>/.cache``).
+
+    Returns
+    -------
+    dict
+        ``bundle``, ``bundle_path``, ``recording`` (folder), ``exploration`` (the summary
+        written beside the recording: coverage, path length, frames, durations).
+    """
+    from ..explore.frontier import ExplorationConfig, explore
+    from ..scenes.model import atomic_write_text
+
+    exploration = exploration or ExplorationConfig()
+    root = Path(cache_dir) if cache_dir else REPO_ROOT / ".cache"
+    h = hashlib.sha256()
+    h.update(json.dumps(scene.to_dict(), sort_keys=True).encode())
+    h.update(json.dumps(asdict(exploration), sort_keys=True, default=str).encode())
+    h.update(str(seed).encode())
+    folder = root / "recordings" / f"{scene.name}-{h.hexdigest()[:16]}"
+    done = folder / "exploration_summary.json"
+    if not done.exists():
+        import shutil
+
+        partial = folder.with_name(folder.name + ".partial")
+        shutil.rmtree(partial, ignore_errors=True)  # an interrupted run restarts its house
+        result = explore(scene, exploration, recording_dir=partial, seed=seed, progress=progress)
+        summary = {"coverage": result.coverage, "path_length_m": result.path_length, "n_frames": result.n_frames,
+                   "stop_reason": result.stop_reason, "duration_s": result.duration_s}
+        atomic_write_text(partial / "exploration_summary.json", json.dumps(summary, indent=1))
+        shutil.rmtree(folder, ignore_errors=True)
+        partial.rename(folder)
+    summary = json.loads(done.read_text())
+    bundle, path = cached_map(folder, encoder, mapping, cache_dir=root / "maps", progress=progress)
+    return {"bundle": bundle, "bundle_path": path, "recording": folder, "exploration": summary}

@@ -1,0 +1,108 @@
+"""How well the scene memory turns goals into destinations (before any planning).
+
+For each goal the query's ``p_end`` is *correct* when it lies within
+:data:`LOCALIZATION_DISTANCE` = 1.0 m (on the floor plane) of the footprint of a correct instance:
+any instance of the category for ObjectNav, the named or pictured instance for InstanceNav.
+Ground truth is used here only to score.
+
+Image goals are the crop of the target instance in a view rendered 1-2 m from it
+(:func:`lognav.eval.episodes.goal_view_pose`), as a user would crop a photo to the object.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from shapely.geometry import Point, Polygon
+
+from ..categories import GOAL_CATEGORIES
+from ..scenes.model import Scene
+from .episodes import GoalGeometry, goal_view_pose, unique_instances
+
+LOCALIZATION_DISTANCE = 1.0
+"""p_end counts as on the goal within this distance of a correct instance's footprint [m]."""
+
+ABSENT_CONCEPTS = ("a piano", "a bathtub", "a bicycle", "a guitar", "a fireplace")
+"""Goals no house here contains; the query must answer 'not found'."""
+
+
+def distance_to_instances(p_end, scene: Scene, instance_ids) -> float:
+    """Floor-plane distance from ``p_end`` (2 or 3,) [m] to the nearest footprint among ``instance_ids`` [m]."""
+    p = Point(float(p_end[0]), float(p_end[1]))
+    return float(min(Polygon(scene.object(i).footprint()).distance(p) for i in instance_ids))
+
+
+def localization_rate(distances, threshold: float = LOCALIZATION_DISTANCE) -> float:
+    """Share of goals whose ``p_end`` lies within ``threshold`` of a correct instance."""
+    d = np.asarray(distances, float)
+    if d.size == 0:
+        raise ValueError("no goals to score")
+    return float(np.mean(d <= threshold))
+
+
+def goal_sets(scene: Scene, grid, seed: int, image_size=(240, 320)) -> dict:
+    """The goals of one house for the three tasks.
+
+    Returns
+    -------
+    dict
+        ``objectnav``: list of (text, instance ids); ``instancenav_text``: list of (text, [id]);
+        ``instancenav_image``: list of (crop (s, s, 3) uint8, [id]).
+    """
+    from ..encoders.crops import crop_instance
+    from ..sim.camera import Camera, CameraConfig
+
+    geometry = GoalGeometry(grid)
+    objectnav = [(c, [o.instance_id for o in scene.objects_of(c)]) for c in GOAL_CATEGORIES if scene.objects_of(c)]
+    unique = unique_instances(scene, grid, geometry)
+    text = [(f"the {o.category} in the {scene.room(o.room_id).room_type}", [o.instance_id]) for o in unique]
+    camera = Camera(scene, CameraConfig(width=image_size[1], height=image_size[0]))
+    rng = np.random.default_rng(seed)
+    images = []
+    for o in scene.objects:
+        if o.category not in GOAL_CATEGORIES:
+            continue
+        pose = goal_view_pose(scene, grid, o.instance_id, rng, camera=camera)
+        if pose is None:
+            continue
+        obs = camera.render(pose)
+        crop = crop_instance(obs.rgb, obs.instance == o.instance_id)
+        if crop is not None:
+            images.append((crop, [o.instance_id]))
+    return {"objectnav": objectnav, "instancenav_text": text, "instancenav_image": images}
+
+
+def evaluate_localization(scene: Scene, query, grid, seed: int = 0) -> dict:
+    """Score one house's memory on all goals.
+
+    Parameters
+    ----------
+    scene : Scene
+        Ground truth, for scoring only.
+    query : lognav.memory.query.GoalQuery
+    grid : NavGrid
+    seed : int
+        Seed of the image-goal views.
+
+    Returns
+    -------
+    dict
+        Per task: the rate, the number of goals and per-goal records; ``absent``: the share of
+        absent concepts correctly answered "not found".
+    """
+    goals = goal_sets(scene, grid, seed)
+    out = {}
+    for task, items in goals.items():
+        records = []
+        for goal, ids in items:
+            result = query.text(goal) if isinstance(goal, str) else query.image(goal)
+            d = distance_to_instances(result.p_end, scene, ids)
+            records.append({"goal": goal if isinstance(goal, str) else f"image of instance {ids[0]}",
+                            "instance_ids": ids, "distance_m": round(d, 3), "confidence": round(result.confidence, 4),
+                            "found": bool(result.found), "correct": bool(d <= LOCALIZATION_DISTANCE)})
+        out[task] = {"rate": localization_rate([r["distance_m"] for r in records]) if records else float("nan"),
+                     "n": len(records), "records": records}
+    absent = [query.text(c) for c in ABSENT_CONCEPTS]
+    out["absent"] = {"rate": float(np.mean([not r.found for r in absent])), "n": len(absent),
+                     "records": [{"goal": c, "confidence": round(r.confidence, 4), "found": bool(r.found)}
+                                 for c, r in zip(ABSENT_CONCEPTS, absent)]}
+    return out
