@@ -272,6 +272,40 @@ class SceneViewer:
         node.set_transform(pose)
         return self
 
+    def draw_points(self, points, colors, name: str = "points", size: float = 0.05) -> "SceneViewer":
+        """Draw a coloured point cloud under ``lognav/points/<name>``.
+
+        Parameters
+        ----------
+        points : (n, 3) float, world frame [m]
+        colors : (n, 3) float in [0, 1]
+        size : float [m], point size
+        """
+        import meshcat.geometry as g
+
+        p = np.asarray(points, dtype=np.float32)
+        c = np.asarray(colors, dtype=np.float32)
+        if p.ndim != 2 or p.shape[1] != 3 or c.shape != p.shape:
+            raise ValueError(f"points and colors must both be (n, 3), got {p.shape} and {c.shape}")
+        self.root["points"][name].set_object(g.PointsGeometry(p.T, color=c.T), g.PointsMaterial(size=size))
+        return self
+
+    def look_at_points(self, points, elevation_deg: float = 70.0) -> "SceneViewer":
+        """Centre the view on a point cloud, as :meth:`look_at_scene` does on a house."""
+        p = np.asarray(points, float)
+        (x0, y0), (x1, y1) = p[:, :2].min(0), p[:, :2].max(0)
+        center = np.array([(x0 + x1) / 2, (y0 + y1) / 2, 0.0])
+        dist = 1.05 * max(x1 - x0, y1 - y0, 2.0)
+        e = np.deg2rad(elevation_deg)
+        self.world_T_root = np.eye(4)
+        self.world_T_root[:3, 3] = -center
+        self.root.set_transform(self.world_T_root)
+        offset = np.array([0.0, -dist * np.cos(e), dist * np.sin(e)])
+        self.vis["/Cameras/default/rotated/<object>"].set_property(
+            "position", [float(offset[0]), float(offset[2]), float(-offset[1])])
+        self.vis["/Grid"].set_property("visible", False)
+        return self
+
     # -- output ---------------------------------------------------------------------------------
     def static_html(self) -> str:
         """A self-contained HTML page of what is drawn (meshcat's viewer JS inlined; works offline)."""
