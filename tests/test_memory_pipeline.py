@@ -1,0 +1,105 @@
+"""The mapping pipeline end to end on a small house, with a stand-in encoder (the shipped image
+tower's quality is tested in test_encoders and measured by ``lognav bench query``)."""
+
+import zipfile
+
+import numpy as np
+import pytest
+
+from lognav.configs import FIELD_CONFIGS
+from lognav.encoders.text import text_tower
+from lognav.memory.bundle import BundleError, load_bundle
+from lognav.memory.mapping import MappingConfig, cached_map, map_scene
+from lognav.memory.query import GoalQuery, QueryError
+
+
+class HistogramEncoder:
+    """Protocol-conforming stand-in: Sentence-BERT for text, a colour histogram projection for images."""
+
+    name = "test-histogram"
+    dim = 384
+
+    def __init__(self):
+        self.text = text_tower()
+        self.projection = np.random.default_rng(0).normal(size=(48, 384))
+
+    def encode_text(self, texts):
+        return self.text.encode_text(texts)
+
+    def encode_image(self, images):
+        h = np.stack([np.concatenate([np.histogram(im[..., c], 16, (0, 256))[0] for c in range(3)]) for im in images])
+        e = h.astype(float) @ self.projection
+        return (e / np.linalg.norm(e, axis=1, keepdims=True)).astype(np.float32)
+
+
+@pytest.fixture(scope="module")
+def mapped(tmp_path_factory, small_house):
+    from lognav.explore.frontier import ExplorationConfig
+
+    cache = tmp_path_factory.mktemp("cache")
+    config = MappingConfig(field=FIELD_CONFIGS["tiny"])
+    out = map_scene(small_house, ExplorationConfig(width=160, height=120), config, HistogramEncoder(), seed=0,
+                    cache_dir=cache, progress=False)
+    return out, cache, config
+
+
+def test_bundle_holds_the_whole_memory(mapped):
+    out, _, _ = mapped
+    b = out["bundle"]
+    assert out["exploration"]["coverage"] >= 0.9
+    assert b.encoder["name"] == "test-histogram"
+    assert b.points.shape[1] == 3 and len(b.points) > 1000
+    assert b.graph["format"] and len([n for n in b.graph["nodes"] if n["kind"] == "region"]) >= 3
+    assert len(b.tracks) >= 3
+    assert set(b.field.heads) >= {"vision", "semantic", "region"}
+    assert np.isfinite(b.metadata["durations_s"]["field"])
+
+
+def test_cache_reuses_the_map(mapped):
+    out, cache, config = mapped
+    again, path = cached_map(out["recording"], HistogramEncoder(), config, cache_dir=cache / "maps", progress=False)
+    assert path == out["bundle_path"]
+    assert np.array_equal(again.points, out["bundle"].points)
+
+
+def test_bundle_round_trip_and_bad_files(mapped, tmp_path):
+    out, _, _ = mapped
+    path = out["bundle"].save(tmp_path / "m.lognav-map")
+    back = load_bundle(path)
+    p = back.points[:50]
+    a, b = out["bundle"].field.embed(p), back.field.embed(p)
+    assert all(np.allclose(a[k], b[k], atol=1e-6) for k in a)
+    assert np.array_equal(back.occupancy.grid, out["bundle"].occupancy.grid)
+    truncated = tmp_path / "cut.lognav-map"
+    truncated.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+    with pytest.raises(BundleError, match="corrupted or truncated"):
+        load_bundle(truncated)
+    other = tmp_path / "v9.lognav-map"
+    with zipfile.ZipFile(path) as src, zipfile.ZipFile(other, "w") as dst:
+        for item in src.namelist():
+            data = src.read(item)
+            if item == "manifest.json":
+                data = data.replace(b'"version": 1', b'"version": 9')
+            dst.writestr(item, data)
+    with pytest.raises(BundleError, match="version 9"):
+        load_bundle(other)
+    with pytest.raises(BundleError, match="does not exist"):
+        load_bundle(tmp_path / "none.lognav-map")
+
+
+def test_point_goals_are_snapped_or_rejected(mapped):
+    out, _, _ = mapped
+    q = GoalQuery(out["bundle"], HistogramEncoder())
+    occ = out["bundle"].occupancy
+    free = occ.to_world(np.argwhere(occ.traversable())[:1])[0]
+    r = q.point([free[0], free[1], 0.5])
+    assert r.found and np.allclose(r.p_end[:2], free)
+    wall = occ.to_world(np.argwhere(occ.grid == 1)[:1])[0]
+    snapped = q.point(wall)
+    assert snapped.found and np.linalg.norm(snapped.p_end[:2] - wall) <= 1.0
+    with pytest.raises(QueryError, match="outside the map"):
+        q.point([1e3, 1e3, 0.0])
+    with pytest.raises(QueryError, match="empty text goal"):
+        q.text("  ")
+    with pytest.raises(QueryError, match="uint8 RGB"):
+        q.image(np.zeros((4, 4)))
