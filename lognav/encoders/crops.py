@@ -83,6 +83,12 @@ class CropConfig:
     """Viewpoints tried per aimed view before giving up (the object may be occluded)."""
     all_visible: bool = True
     """Also crop every other instance visible in an aimed view."""
+    min_in_frame: float = 0.6
+    """Instances whose projected 3D box lies less than this fraction inside the frame give no crop
+    (slivers at the image border are unrecognisable)."""
+    min_fill: float = 0.12
+    """Instances covering less than this fraction of the in-frame part of their projected box give
+    no crop (mostly hidden behind a wall or another object)."""
 
     def key(self) -> str:
         """Short hash naming the cache folder of this configuration."""
@@ -113,6 +119,10 @@ class CropSet:
         Visible mask pixels in the frame.
     distance : (n,) float
         Camera-to-object-centre distance, horizontal [m].
+    in_frame : (n,) float
+        Fraction of the object's projected 3D box inside the frame.
+    fill : (n,) float
+        Visible pixels / in-frame area of the projected box (low: occluded).
     """
 
     images: np.ndarray
@@ -124,9 +134,12 @@ class CropSet:
     target: np.ndarray
     pixels: np.ndarray
     distance: np.ndarray
+    in_frame: np.ndarray
+    fill: np.ndarray
     meta: dict = field(default_factory=dict)
 
-    FIELDS = ("images", "category", "room", "instance", "house", "view", "target", "pixels", "distance")
+    FIELDS = ("images", "category", "room", "instance", "house", "view", "target", "pixels", "distance",
+              "in_frame", "fill")
 
     def __len__(self) -> int:
         return len(self.category)
@@ -148,8 +161,8 @@ class CropSet:
 
     @classmethod
     def empty(cls, size: int) -> "CropSet":
-        z = np.zeros(0, np.int32)
-        return cls(np.zeros((0, size, size, 3), np.uint8), z, z, z, z, z, np.zeros(0, bool), z, np.zeros(0, np.float32))
+        z, f = np.zeros(0, np.int32), np.zeros(0, np.float32)
+        return cls(np.zeros((0, size, size, 3), np.uint8), z, z, z, z, z, np.zeros(0, bool), z, f, f, f)
 
 
 # -- the cropping rule -------------------------------------------------------------------------
@@ -167,10 +180,12 @@ def crop_box(mask: np.ndarray, context: float = 0.15) -> tuple[int, int, int, in
     if len(rows) == 0:
         return None
     r0, r1, c0, c1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
-    side = int(np.ceil(max(r1 - r0, c1 - c0) * (1.0 + 2.0 * context)))
-    side = max(side, 4)
+    side = max(r1 - r0, c1 - c0) * (1.0 + 2.0 * context)
     rc, cc = (r0 + r1) / 2.0, (c0 + c1) / 2.0
-    return int(round(rc - side / 2.0)), int(round(cc - side / 2.0)), side, side
+    # same arithmetic as lognav.memory.observations.crop_around_mask: identical crops at run time
+    top, left = int(round(rc - side / 2.0)), int(round(cc - side / 2.0))
+    side = max(int(round(side)), 1)
+    return top, left, side, side
 
 
 def crop_instance(rgb: np.ndarray, mask: np.ndarray, size: int = 64, context: float = 0.15) -> np.ndarray | None:
@@ -237,6 +252,51 @@ def crops_of_observation(obs, size: int = 64, context: float = 0.15, min_pixels:
 
 
 # -- rendering houses ------------------------------------------------------------------------------
+def box_visibility(obj, world_T_cam: np.ndarray, intrinsics: np.ndarray, width: int, height: int,
+                   pixels: int) -> tuple[float, float]:
+    """How much of an object a frame shows, from its 3D bounding box.
+
+    Parameters
+    ----------
+    obj : SceneObject
+    world_T_cam : (4, 4) float
+    intrinsics : (3, 3) float [px]
+    width, height : int
+        Frame size [px].
+    pixels : int
+        The instance's visible mask pixels.
+
+    Returns
+    -------
+    in_frame : float
+        Fraction of the projected box's image rectangle inside the frame (0 if the box reaches
+        behind the camera).
+    fill : float
+        ``pixels`` / in-frame area of that rectangle.
+    """
+    w, d, h = obj.size
+    local = np.array([[sx * w / 2, sy * d / 2, z, 1.0] for sx in (-1, 1) for sy in (-1, 1) for z in (0.0, h)])
+    p_cam = (np.linalg.inv(world_T_cam) @ obj.world_T_obj @ local.T)[:3].T
+    if np.any(p_cam[:, 2] < 0.1):
+        return 0.0, 0.0
+    uv = (p_cam @ intrinsics.T)[:, :2] / p_cam[:, 2:3]
+    (u0, v0), (u1, v1) = uv.min(0), uv.max(0)
+    area = max((u1 - u0) * (v1 - v0), 1e-6)
+    inside = max(min(u1, width) - max(u0, 0.0), 0.0) * max(min(v1, height) - max(v0, 0.0), 0.0)
+    return float(inside / area), float(pixels / max(inside, 1e-6))
+
+
+def _visible_enough(obj, obs, cfg: CropConfig, scale: int = 1) -> bool:
+    """Whether ``obs`` shows ``obj`` well enough to crop it (``scale``: pixel-count factor of a
+    reduced-resolution frame)."""
+    pixels = int((obs.instance == obj.instance_id).sum()) * scale
+    if pixels < cfg.min_pixels:
+        return False
+    h, w = obs.instance.shape
+    in_frame, fill = box_visibility(obj, obs.world_T_cam, obs.intrinsics, w, h, pixels / scale)
+    return in_frame >= cfg.min_in_frame and fill >= cfg.min_fill
+
+
 def _room_index(scene, obj) -> int:
     if obj.room_id is None:
         return -1
@@ -292,14 +352,24 @@ def house_crops(seed: int, config: CropConfig | None = None, scene=None, grid=No
                     target_z = obj.position[2] + obj.size[2] / 2
                     pitch = float(np.arctan2(target_z - AGENT_CAMERA_HEIGHT, np.hypot(*(obj.position[:2] - xy))))
                     pitch += float(rng.uniform(-0.1, 0.1))
-                obs = camera.render(camera_pose(xy[0], xy[1], yaw, pitch=pitch))
-                if (obs.instance == obj.instance_id).sum() >= cfg.min_pixels:
+                pose = camera_pose(xy[0], xy[1], yaw, pitch=pitch)
+                # a quarter-resolution frame first: most rejected viewpoints cost a quarter
+                small = camera.render(pose, cfg.render_width // 2, cfg.render_height // 2)
+                if not _visible_enough(obj, small, cfg, scale=4):
+                    continue
+                obs = camera.render(pose)
+                if _visible_enough(obj, obs, cfg):
                     break
             else:
                 continue  # occluded from every viewpoint tried
             wanted = None if cfg.all_visible else [obj.instance_id]
             for iid, img in crops_of_observation(obs, cfg.size, cfg.context, cfg.min_pixels, wanted).items():
                 other = objects[iid]
+                pixels = int((obs.instance == iid).sum())
+                in_frame, fill = box_visibility(other, obs.world_T_cam, obs.intrinsics, cfg.render_width,
+                                                cfg.render_height, pixels)
+                if in_frame < cfg.min_in_frame or fill < cfg.min_fill:
+                    continue
                 rows["images"].append(img)
                 rows["category"].append(OBJECT_CATEGORIES.index(other.category))
                 rows["room"].append(_room_index(scene, other))
@@ -307,12 +377,14 @@ def house_crops(seed: int, config: CropConfig | None = None, scene=None, grid=No
                 rows["house"].append(int(seed))
                 rows["view"].append(n_views)
                 rows["target"].append(iid == obj.instance_id)
-                rows["pixels"].append(int((obs.instance == iid).sum()))
+                rows["pixels"].append(pixels)
                 rows["distance"].append(float(np.hypot(*(other.position[:2] - xy))))
+                rows["in_frame"].append(in_frame)
+                rows["fill"].append(fill)
             n_views += 1
     if not rows["images"]:
         return CropSet.empty(cfg.size)
-    dtypes = {"images": np.uint8, "target": bool, "distance": np.float32}
+    dtypes = {"images": np.uint8, "target": bool, "distance": np.float32, "in_frame": np.float32, "fill": np.float32}
     return CropSet(*(np.asarray(rows[f], dtype=dtypes.get(f, np.int32)) for f in CropSet.FIELDS),
                    meta={"houses": [int(seed)], "n_views": n_views})
 
@@ -332,23 +404,24 @@ def _load_npz(path: Path) -> CropSet:
 
 
 def _cached_house(args) -> CropSet:
-    seed, cfg, cache_dir = args
+    seed, cfg, cache_dir, kind = args
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+    make = house_goal_crops if kind == "goal" else house_crops
     if cache_dir is None:
-        return house_crops(seed, cfg)
-    path = Path(cache_dir) / cfg.key() / f"house_{seed}.npz"
+        return make(seed, cfg)
+    path = Path(cache_dir) / cfg.key() / f"{kind}_{seed}.npz"
     if path.exists():
         try:
             return _load_npz(path)
         except (OSError, ValueError, KeyError):
             pass  # a damaged file: render again
-    crops = house_crops(seed, cfg)
+    crops = make(seed, cfg)
     _save_npz(path, crops)
     return crops
 
 
 def load_crops(seeds, config: CropConfig | None = None, cache_dir=CACHE_DIR, workers: int = 1,
-               progress: bool = True, desc: str = "rendering crops") -> CropSet:
+               progress: bool = True, desc: str = "rendering crops", kind: str = "house") -> CropSet:
     """Crops of many procedural houses, rendered once and cached.
 
     Parameters
@@ -362,6 +435,9 @@ def load_crops(seeds, config: CropConfig | None = None, cache_dir=CACHE_DIR, wor
         Processes rendering houses in parallel (results do not depend on it).
     progress : bool
         Show a tqdm bar.
+    kind : {"house", "goal"}
+        ``"house"``: :func:`house_crops` (views aimed at every object); ``"goal"``:
+        :func:`house_goal_crops` (one image-goal crop per instance that shares its category).
 
     Returns
     -------
@@ -370,9 +446,11 @@ def load_crops(seeds, config: CropConfig | None = None, cache_dir=CACHE_DIR, wor
     """
     from tqdm import tqdm
 
+    if kind not in ("house", "goal"):
+        raise ValueError(f"kind must be 'house' or 'goal', got {kind!r}")
     cfg = config or CropConfig()
     seeds = [int(s) for s in seeds]
-    jobs = [(s, cfg, None if cache_dir is None else str(cache_dir)) for s in seeds]
+    jobs = [(s, cfg, None if cache_dir is None else str(cache_dir), kind) for s in seeds]
     if workers > 1:
         import multiprocessing as mp
 
@@ -414,3 +492,58 @@ def goal_view_crop(scene, grid, instance_id: int, rng, config: CropConfig | None
     if mask.sum() < 4:
         return None
     return crop_instance(obs.rgb, mask, cfg.size, cfg.context)
+
+
+def house_goal_crops(seed: int, config: CropConfig | None = None, scene=None, grid=None) -> CropSet:
+    """Image-goal crops of one house: one per instance whose category has two or more instances.
+
+    Each is :func:`goal_view_crop` of the instance (a view 1-2 m away that sees it well, as an
+    InstanceNav image goal), seeded by ``(seed, instance_id)``.
+
+    Returns
+    -------
+    CropSet
+        ``target`` is True, ``view`` is -1, ``distance`` the camera's distance [m].
+    """
+    from ..eval.episodes import goal_view_pose
+    from ..scenes.procedural import generate_house
+    from ..sim.camera import Camera, CameraConfig
+    from ..sim.navigability import NavGrid
+
+    cfg = config or CropConfig()
+    scene = scene if scene is not None else generate_house(seed)
+    grid = grid if grid is not None else NavGrid(scene)
+    camera = Camera(scene, CameraConfig(width=cfg.render_width, height=cfg.render_height, hfov_deg=cfg.hfov_deg))
+    counts = {}
+    for o in scene.objects:
+        counts[o.category] = counts.get(o.category, 0) + 1
+    rows = {k: [] for k in CropSet.FIELDS}
+    for obj in scene.objects:
+        if counts[obj.category] < 2:
+            continue
+        rng = np.random.default_rng([int(seed), int(obj.instance_id), 104_729])  # salt: other draws stay independent
+        pose = goal_view_pose(scene, grid, obj.instance_id, rng, camera=camera)
+        if pose is None:
+            continue
+        obs = camera.render(pose)
+        mask = obs.instance == obj.instance_id
+        pixels = int(mask.sum())
+        if pixels < 4:
+            continue
+        in_frame, fill = box_visibility(obj, obs.world_T_cam, obs.intrinsics, cfg.render_width, cfg.render_height, pixels)
+        rows["images"].append(crop_instance(obs.rgb, mask, cfg.size, cfg.context))
+        rows["category"].append(OBJECT_CATEGORIES.index(obj.category))
+        rows["room"].append(_room_index(scene, obj))
+        rows["instance"].append(obj.instance_id)
+        rows["house"].append(int(seed))
+        rows["view"].append(-1)
+        rows["target"].append(True)
+        rows["pixels"].append(pixels)
+        rows["distance"].append(float(np.hypot(*(obj.position[:2] - pose[:2, 3]))))
+        rows["in_frame"].append(in_frame)
+        rows["fill"].append(fill)
+    if not rows["images"]:
+        return CropSet.empty(cfg.size)
+    dtypes = {"images": np.uint8, "target": bool, "distance": np.float32, "in_frame": np.float32, "fill": np.float32}
+    return CropSet(*(np.asarray(rows[f], dtype=dtypes.get(f, np.int32)) for f in CropSet.FIELDS),
+                   meta={"houses": [int(seed)]})

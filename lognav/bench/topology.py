@@ -1,0 +1,448 @@
+"""``lognav bench topology``: the topometric graph scored against the houses' ground truth.
+
+For each house the observed occupancy is built (by frontier exploration when
+:mod:`lognav.explore.frontier` is available, else by :func:`scan_occupancy`), the graph is
+extracted from it (:func:`lognav.memory.topology.build_topology`, which sees nothing but the
+occupancy and the object observations), and then, for evaluation only, compared with the scene:
+
+Rooms
+    Predicted region extents and ground-truth room polygons are rasterised on the occupancy grid;
+    pairs are matched one-to-one (Hungarian, :func:`scipy.optimize.linear_sum_assignment` on IoU)
+    and a pair counts when ``IoU >= 0.5``. ``precision = matched / predicted``, ``recall =
+    matched / ground-truth``. Rooms joined by an *opening* (``Door.kind == "opening"``: open plan,
+    no wall between them) cannot be told apart from geometry, so two scores are given: **merged**
+    (ground-truth rooms joined by openings merged into one room; the targets, P/R >= 0.9 on the
+    procedural and >= 0.85 on the ProcTHOR houses, apply to this one) and **as given**.
+Doors
+    Entrance vertices of kind ``"door"`` against ground-truth doors of kind ``"door"`` between two
+    rooms (doors to the outside excluded; doors inside one merged room too), matched one-to-one
+    within 0.5 m; precision and recall as above.
+Room types
+    Accuracy over matched (merged) rooms: right when the predicted type is the type of (one of) the
+    ground-truth room(s). Object observations for the typing come from ``objects``: ``"none"``
+    (shape only), ``"oracle"`` (ground-truth categories and positions of the objects whose
+    footprint the map observed: an upper bound standing in for the image tower until it exists),
+    or a callable ``(scene, occupancy) -> list of (x, y, category[, confidence])``.
+
+Houses: the ten default procedural evaluation houses (:data:`lognav.seeds.DEFAULT_EVAL_HOUSES`)
+and the ten shipped ProcTHOR houses. The segmentation parameters were chosen on tuning houses
+(:data:`lognav.seeds.TUNE_HOUSE_SEEDS`) only.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..memory.occupancy import OccupancyConfig, OccupancyMap
+from ..provenance import provenance, write_json
+from ..scenes.model import Scene
+from ..seeds import DEFAULT_EVAL_HOUSES
+
+ROOM_IOU = 0.5
+"""A predicted region matches a ground-truth room at this IoU or more."""
+DOOR_DISTANCE = 0.5
+"""A predicted entrance matches a ground-truth door within this distance [m]."""
+
+
+# -- observed occupancy ------------------------------------------------------------------------------
+def scan_occupancy(scene: Scene, n_poses: int = 150, seed: int = 0, n_yaws: int = 8, width: int = 160,
+                   height: int = 120, config: OccupancyConfig | None = None) -> OccupancyMap:
+    """Observed occupancy from depth rendered at many navigable poses (a development stand-in for
+    exploration).
+
+    Poses are drawn uniformly over the ground-truth traversable area (the only use of ground
+    truth: where the camera stands); at each, ``n_yaws`` evenly spaced headings are rendered and
+    integrated. The map itself only holds what the depth images show.
+
+    Parameters
+    ----------
+    scene : Scene
+    n_poses : int
+        Camera positions.
+    seed : int
+        Seed of the positions and heading offsets.
+    n_yaws : int
+        Headings per position.
+    width, height : int [px]
+        Depth image size (the paper's 79 deg horizontal field of view).
+    config : OccupancyConfig, optional
+        Mapping parameters; default: every 2nd pixel.
+
+    Returns
+    -------
+    OccupancyMap
+    """
+    from ..sim.camera import Camera, CameraConfig, camera_pose
+    from ..sim.navigability import NavGrid
+
+    grid = NavGrid(scene)
+    rng = np.random.default_rng(seed)
+    cam = Camera(scene, CameraConfig(width=width, height=height))
+    occ = OccupancyMap(config or OccupancyConfig(pixel_stride=2))
+    for x, y in grid.sample_positions(n_poses, rng):
+        yaw0 = rng.uniform(0, 2 * np.pi)
+        for k in range(n_yaws):
+            obs = cam.render(camera_pose(x, y, yaw0 + 2 * np.pi * k / n_yaws))
+            occ.integrate(obs.depth, obs.intrinsics, obs.world_T_cam)
+    return occ
+
+
+def explore_available() -> bool:
+    """Whether :func:`lognav.explore.frontier.explore` can be imported."""
+    try:
+        from ..explore.frontier import explore  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def observe(scene: Scene, source: str = "explore", seed: int = 0, n_poses: int = 150, width: int = 160,
+            height: int = 120) -> OccupancyMap:
+    """The observed occupancy of a house: frontier exploration from a start drawn by ``seed``
+    (``source="explore"``, :func:`lognav.explore.frontier.explore` at ``width`` x ``height``) or
+    :func:`scan_occupancy` (``source="scan"``)."""
+    if source == "explore":
+        from ..explore.frontier import ExplorationConfig, explore
+
+        return explore(scene, ExplorationConfig(width=width, height=height), seed=seed, progress=False).occupancy
+    if source == "scan":
+        return scan_occupancy(scene, n_poses=n_poses, seed=seed, width=width, height=height)
+    raise ValueError(f"source must be 'explore' or 'scan', got {source!r}")
+
+
+def oracle_objects(scene: Scene, occupancy: OccupancyMap) -> list:
+    """ORACLE object observations: ground-truth category and position of every object whose
+    footprint the map observed as occupied (to evaluate the room-type rule in isolation; never the
+    system's input in a paper table).
+
+    Returns
+    -------
+    list of (x, y, category, confidence=1.0)
+    """
+    from ..memory.occupancy import OCCUPIED
+
+    occupied = occupancy.grid == OCCUPIED
+    out = []
+    for o in scene.objects:
+        mask = rasterize_polygon(o.footprint(), occupancy.origin, occupancy.resolution, occupied.shape)
+        if not mask.any():  # smaller than a cell: its centre cell
+            rc = occupancy.to_cells(o.position[None, :2])[0]
+            if 0 <= rc[0] < mask.shape[0] and 0 <= rc[1] < mask.shape[1]:
+                mask[rc[0], rc[1]] = True
+        if (mask & occupied).any():
+            out.append((float(o.position[0]), float(o.position[1]), o.category, 1.0))
+    return out
+
+
+# -- ground truth on the grid --------------------------------------------------------------------------
+def rasterize_polygon(polygon, origin, resolution: float, shape) -> np.ndarray:
+    """(rows, cols) bool: cells whose centre lies inside ``polygon`` ((n, 2) [m])."""
+    from skimage.draw import polygon as fill_polygon
+
+    mask = np.zeros(shape, bool)
+    rc = (np.asarray(polygon, float) - np.asarray(origin)) / resolution - 0.5
+    rr, cc = fill_polygon(rc[:, 1], rc[:, 0], shape)
+    mask[rr, cc] = True
+    return mask
+
+
+def opening_groups(scene: Scene) -> list[list[str]]:
+    """Room ids grouped by openings (open-plan joins), each group sorted, groups in room order."""
+    parent = {r.room_id: r.room_id for r in scene.rooms}
+
+    def find(a):
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        return a
+
+    for d in scene.doors:
+        if d.kind == "opening" and None not in d.rooms:
+            parent[find(d.rooms[0])] = find(d.rooms[1])
+    groups: dict = {}
+    for r in scene.rooms:
+        groups.setdefault(find(r.room_id), []).append(r.room_id)
+    return list(groups.values())
+
+
+def gt_rooms(scene: Scene, origin, resolution: float, shape, merged: bool) -> tuple[list[np.ndarray], list[set]]:
+    """Ground-truth room masks and their type sets, as given or merged over openings."""
+    masks = {r.room_id: rasterize_polygon(r.polygon, origin, resolution, shape) for r in scene.rooms}
+    types = {r.room_id: str(r.room_type) for r in scene.rooms}
+    groups = opening_groups(scene) if merged else [[r.room_id] for r in scene.rooms]
+    out_masks, out_types = [], []
+    for g in groups:
+        m = np.zeros(shape, bool)
+        for rid in g:
+            m |= masks[rid]
+        out_masks.append(m)
+        out_types.append({types[rid] for rid in g})
+    return out_masks, out_types
+
+
+def gt_doors(scene: Scene) -> np.ndarray:
+    """(n, 2) float [m]: doors (kind "door") between two rooms not joined by an opening."""
+    group_of = {rid: i for i, g in enumerate(opening_groups(scene)) for rid in g}
+    pts = [d.position for d in scene.doors
+           if d.kind == "door" and None not in d.rooms and group_of[d.rooms[0]] != group_of[d.rooms[1]]]
+    return np.array(pts, float).reshape(-1, 2)
+
+
+# -- scoring (small pure functions) ------------------------------------------------------------------
+def iou_matrix(pred_masks, gt_masks) -> np.ndarray:
+    """(n_pred, n_gt) float: intersection over union of boolean masks of one shape."""
+    out = np.zeros((len(pred_masks), len(gt_masks)))
+    gt_area = [int(g.sum()) for g in gt_masks]
+    for i, p in enumerate(pred_masks):
+        pa = int(p.sum())
+        for j, g in enumerate(gt_masks):
+            inter = int(np.logical_and(p, g).sum())
+            union = pa + gt_area[j] - inter
+            out[i, j] = inter / union if union else 0.0
+    return out
+
+
+def match_by_iou(iou: np.ndarray, threshold: float = ROOM_IOU) -> list[tuple[int, int]]:
+    """One-to-one pairs ``(pred, gt)`` maximising total IoU (Hungarian), kept where IoU >= threshold."""
+    from scipy.optimize import linear_sum_assignment
+
+    if iou.size == 0:
+        return []
+    rows, cols = linear_sum_assignment(-iou)
+    return [(int(r), int(c)) for r, c in zip(rows, cols) if iou[r, c] >= threshold]
+
+
+def match_by_distance(pred_xy, gt_xy, max_distance: float = DOOR_DISTANCE) -> list[tuple[int, int]]:
+    """One-to-one pairs ``(pred, gt)`` minimising total distance, kept within ``max_distance`` [m]."""
+    from scipy.optimize import linear_sum_assignment
+
+    pred_xy = np.asarray(pred_xy, float).reshape(-1, 2)
+    gt_xy = np.asarray(gt_xy, float).reshape(-1, 2)
+    if len(pred_xy) == 0 or len(gt_xy) == 0:
+        return []
+    d = np.linalg.norm(pred_xy[:, None] - gt_xy[None], axis=-1)
+    cost = np.where(d <= max_distance, d, 1e6)
+    rows, cols = linear_sum_assignment(cost)
+    return [(int(r), int(c)) for r, c in zip(rows, cols) if d[r, c] <= max_distance]
+
+
+def precision_recall(n_matched: int, n_pred: int, n_gt: int) -> tuple[float, float]:
+    """``(matched / predicted, matched / ground truth)``; 1.0 for an empty denominator."""
+    p = n_matched / n_pred if n_pred else 1.0
+    r = n_matched / n_gt if n_gt else 1.0
+    return float(p), float(r)
+
+
+def score_house(graph, scene: Scene, shape, origin, resolution: float) -> dict:
+    """Room, door and room-type counts of one extracted graph against its scene.
+
+    Parameters
+    ----------
+    graph : lognav.memory.topology.TopoGraph
+    scene : Scene
+        Ground truth (evaluation only).
+    shape, origin, resolution
+        The grid rooms are rasterised on [cells, m, m].
+
+    Returns
+    -------
+    dict of counts and per-house P/R.
+    """
+    pred_masks = [graph.region_mask(rid, origin, resolution, shape) for rid in graph.region_ids]
+    pred_types = [graph.graph.nodes[rid]["room_type"] for rid in graph.region_ids]
+    out = {"n_pred_rooms": len(pred_masks)}
+    for mode in ("merged", "as_given"):
+        masks, types = gt_rooms(scene, origin, resolution, shape, merged=(mode == "merged"))
+        iou = iou_matrix(pred_masks, masks)
+        pairs = match_by_iou(iou)
+        p, r = precision_recall(len(pairs), len(pred_masks), len(masks))
+        out[f"{mode}_n_gt_rooms"] = len(masks)
+        out[f"{mode}_n_matched_rooms"] = len(pairs)
+        out[f"{mode}_room_precision"] = p
+        out[f"{mode}_room_recall"] = r
+        out[f"{mode}_mean_iou"] = float(np.mean([iou[i, j] for i, j in pairs])) if pairs else 0.0
+        out[f"{mode}_n_type_correct"] = int(sum(pred_types[i] in types[j] for i, j in pairs))
+    doors_gt = gt_doors(scene)
+    doors_pred = np.array([graph.graph.nodes[e]["position"] for e in graph.entrance_ids
+                           if graph.graph.nodes[e]["entrance_kind"] == "door"], float).reshape(-1, 2)
+    pairs = match_by_distance(doors_pred, doors_gt)
+    p, r = precision_recall(len(pairs), len(doors_pred), len(doors_gt))
+    out.update(n_pred_doors=len(doors_pred), n_gt_doors=len(doors_gt), n_matched_doors=len(pairs),
+               door_precision=p, door_recall=r,
+               n_passages=sum(graph.graph.nodes[e]["entrance_kind"] == "passage" for e in graph.entrance_ids))
+    return out
+
+
+def aggregate(houses: list[dict], prefix: str) -> dict:
+    """Pooled figures of a set of houses (sums of counts, then ratios)."""
+    s = lambda k: sum(h[k] for h in houses)  # noqa: E731
+    out = {}
+    for mode, tag in (("merged", ""), ("as_given", "_as_given")):
+        p, r = precision_recall(s(f"{mode}_n_matched_rooms"), s("n_pred_rooms"), s(f"{mode}_n_gt_rooms"))
+        out[f"{prefix}_room_precision{tag}"] = p
+        out[f"{prefix}_room_recall{tag}"] = r
+        out[f"{prefix}_room_mean_iou{tag}"] = float(np.mean([h[f"{mode}_mean_iou"] for h in houses]))
+    p, r = precision_recall(s("n_matched_doors"), s("n_pred_doors"), s("n_gt_doors"))
+    out[f"{prefix}_door_precision"] = p
+    out[f"{prefix}_door_recall"] = r
+    matched = s("merged_n_matched_rooms")
+    out[f"{prefix}_room_type_accuracy"] = s("merged_n_type_correct") / matched if matched else 0.0
+    return out
+
+
+# -- the benchmark -------------------------------------------------------------------------------------
+def _houses(seeds, n_procthor: int) -> list:
+    """``(set, name, loader)`` triples: the procedural houses of ``seeds``, then ProcTHOR houses."""
+    from ..scenes.procedural import generate_house
+
+    out = [("procedural", f"procedural_{s}", lambda s=s: generate_house(s)) for s in seeds]
+    if n_procthor:
+        from ..scenes.procthor import load_procthor, procthor_houses
+
+        try:
+            paths = procthor_houses()[:n_procthor]
+        except FileNotFoundError:
+            paths = []
+        out += [("procthor", f"procthor_{p.stem}", lambda p=p: load_procthor(p)) for p in paths]
+    return out
+
+
+def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: int = 10, source: str | None = None,
+        seed: int = 0, n_poses: int = 150, width: int = 160, height: int = 120, graphs_dir=None,
+        progress: bool = True) -> dict:
+    """Extract the topometric graph of every benchmark house and score it; write ``topology.json``.
+
+    Parameters
+    ----------
+    out_dir : path
+        Folder of ``topology.json``.
+    seeds : sequence of int
+        Procedural houses (default: the ten default evaluation houses).
+    n_procthor : int
+        How many shipped ProcTHOR houses (default all ten).
+    source : {"explore", "scan"}, optional
+        Where the observed occupancy comes from: frontier exploration (the default when
+        :mod:`lognav.explore.frontier` is importable) or :func:`scan_occupancy`.
+    seed : int
+        Seed of the exploration start / scan poses (the same for every house).
+    n_poses : int
+        Scan positions per house (``source="scan"``).
+    width, height : int [px]
+        Depth image size used to observe.
+    graphs_dir : path, optional
+        Also write each house's graph there (``<house>.json``).
+    progress : bool
+        Show a progress bar.
+
+    Returns
+    -------
+    dict
+        The flat figures written (``<set>_room_precision`` ... see the module docstring).
+    """
+    from tqdm import tqdm
+
+    from ..memory.topology import build_topology
+
+    t_start = time.perf_counter()
+    if source is None:
+        source = "explore" if explore_available() else "scan"
+    if source not in ("explore", "scan"):
+        raise ValueError(f"source must be 'explore' or 'scan', got {source!r}")
+    rows, timings = [], []
+    for set_name, name, load in tqdm(_houses(seeds, n_procthor), desc="topology", disable=not progress):
+        scene = load()
+        t0 = time.perf_counter()
+        occ = observe(scene, source, seed=seed, n_poses=n_poses, width=width, height=height)
+        t_observe = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        graph = build_topology(occ)  # shape-only room types (no object observations)
+        t_extract = time.perf_counter() - t0
+        timings.append(t_extract)
+        row = {"set": set_name, "house": name, "n_gt_rooms_as_given": len(scene.rooms),
+               "observe_s": round(t_observe, 2), "extract_s": round(t_extract, 3)}
+        row.update(score_house(graph, scene, occ.shape, occ.origin, occ.resolution))
+        row["no_objects_n_type_correct"] = row["merged_n_type_correct"]
+        graph.assign_room_types(oracle_objects(scene, occ))
+        oracle = score_house(graph, scene, occ.shape, occ.origin, occ.resolution)
+        row["oracle_n_type_correct"] = oracle["merged_n_type_correct"]
+        row["merged_n_type_correct"] = oracle["merged_n_type_correct"]
+        rows.append(row)
+        if graphs_dir is not None:
+            graph.metadata.update(house=name, source=source)
+            graph.to_json(Path(graphs_dir) / f"{name}.json")
+    figures = {}
+    for set_name in ("procedural", "procthor"):
+        sel = [r for r in rows if r["set"] == set_name]
+        if not sel:
+            continue
+        agg = aggregate(sel, set_name)
+        matched = sum(r["merged_n_matched_rooms"] for r in sel)
+        type_acc = agg.pop(f"{set_name}_room_type_accuracy")
+        agg[f"{set_name}_room_type_accuracy_oracle_objects"] = type_acc
+        agg[f"{set_name}_room_type_accuracy_no_objects"] = (
+            sum(r["no_objects_n_type_correct"] for r in sel) / matched if matched else 0.0)
+        figures.update(agg)
+    matched = sum(r["merged_n_matched_rooms"] for r in rows)
+    figures["room_type_accuracy_oracle_objects"] = sum(r["oracle_n_type_correct"] for r in rows) / matched if matched else 0.0
+    figures["room_type_accuracy_no_objects"] = sum(r["no_objects_n_type_correct"] for r in rows) / matched if matched else 0.0
+    figures["extract_time_mean_s"] = float(np.mean(timings)) if timings else 0.0
+    figures["extract_time_max_s"] = float(np.max(timings)) if timings else 0.0
+    figures = {k: round(float(v), 4) for k, v in figures.items()}
+    targets = {
+        "rooms (merged) P/R >= 0.9, procedural": bool(figures.get("procedural_room_precision", 0) >= 0.9
+                                                      and figures.get("procedural_room_recall", 0) >= 0.9),
+        "rooms (merged) P/R >= 0.85, procthor": bool(figures.get("procthor_room_precision", 0) >= 0.85
+                                                     and figures.get("procthor_room_recall", 0) >= 0.85),
+        "doors P/R >= 0.9, procedural": bool(figures.get("procedural_door_precision", 0) >= 0.9
+                                             and figures.get("procedural_door_recall", 0) >= 0.9),
+        "doors P/R >= 0.9, procthor": bool(figures.get("procthor_door_precision", 0) >= 0.9
+                                           and figures.get("procthor_door_recall", 0) >= 0.9),
+    }
+    payload = dict(figures)
+    payload["source"] = source
+    payload["targets_met"] = targets
+    payload["notes"] = {
+        "rooms": "Hungarian matching at IoU >= 0.5 on the occupancy grid; 'merged' (the headline and the "
+                 "targets) merges ground-truth rooms joined by openings (open plan, no wall); *_as_given does not.",
+        "doors": "entrances of kind 'door' vs ground-truth doors of kind 'door' between two rooms (not to the "
+                 "outside, not inside one merged room), one-to-one within 0.5 m.",
+        "room types": "accuracy over matched (merged) rooms; *_oracle_objects: ground-truth categories of the "
+                      "objects the map observed (an upper bound until the image tower's detections are wired in); "
+                      "*_no_objects: region shape and size only.",
+        "tuning": "segmentation and room-type rules were tuned on lognav.seeds.TUNE_HOUSE_SEEDS houses only.",
+    }
+    payload["houses"] = rows
+    payload["provenance"] = provenance(
+        config={"source": source, "n_poses": n_poses, "width": width, "height": height, "n_procthor": n_procthor,
+                "room_iou": ROOM_IOU, "door_distance_m": DOOR_DISTANCE},
+        seeds={"procedural_houses": [int(s) for s in seeds], "observe_seed": seed},
+        durations={"total": round(time.perf_counter() - t_start, 2),
+                   "extract_mean": round(figures["extract_time_mean_s"], 3)},
+    )
+    write_json(Path(out_dir) / "topology.json", payload)
+    return figures
+
+
+def main(argv=None) -> int:
+    """``python -m lognav.bench.topology [--source scan|explore] [--out-dir DIR]``."""
+    import argparse
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out-dir", default="paper_results/bench")
+    parser.add_argument("--source", choices=["explore", "scan"], default=None)
+    parser.add_argument("--n-procthor", type=int, default=10)
+    parser.add_argument("--graphs-dir", default=None)
+    args = parser.parse_args(argv)
+    figures = run(out_dir=args.out_dir, source=args.source, n_procthor=args.n_procthor, graphs_dir=args.graphs_dir)
+    width = max(len(k) for k in figures)
+    for key, value in figures.items():
+        print(f"{key:<{width}}  {value}")
+    print(f"-> {Path(args.out_dir) / 'topology.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

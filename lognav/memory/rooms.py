@@ -1,0 +1,672 @@
+"""Regions (rooms) and entrances (doors) segmented from an observed occupancy map.
+
+Only what the robot observed is used: the free, occupied and unknown cells of an
+:class:`~lognav.memory.occupancy.OccupancyMap`. No ground truth enters.
+
+Algorithm (walls, doorway gaps, watershed)
+------------------------------------------
+HOV-SG segments rooms from a wall skeleton with a distance transform and a watershed; doors are
+where the free space narrows between walls. We keep that shape but find doorways explicitly as
+*gaps in wall lines*, which also works for the 2 m wide doorways of ProcTHOR houses (as wide as a
+small room, so no clearance threshold can tell them from the room)::
+
+    1. orientation   the two perpendicular dominant wall directions (Manhattan world) are estimated
+                     from the occupied cells; the map is rotated so that walls run along the axes
+                     (a no-op for axis-aligned houses);
+    2. walls         occupied cells in long (>= wall_min_length) and thin (<= wall_max_thickness)
+                     straight runs; each wall piece is extended along its own line through thicker
+                     occupied cells (a wall with a cabinet in front of it stays a wall);
+    3. doorways      from each end of a wall piece, walk along the wall's line: observed-free cells
+                     followed by an occupied cell (the other jamb) after door_min_width..door_max_width
+                     make a doorway when the space on both sides of the gap is observed free (a
+                     door is walked through); its centre is the entrance position;
+    4. seeds         connected components of observed-free cells with walls' doorway gaps closed;
+    5. watershed     the seeds flood the house's interior (free, furniture and enclosed unknown
+                     cells) without crossing walls or doorways (a breadth-first watershed);
+    6. merging       regions that touch over more than merge_contact without a wall between them
+                     (one room split by furniture) are merged; regions smaller than min_region_area
+                     join the neighbour they touch most;
+    7. entrances     a doorway with different regions on its two sides becomes an entrance between
+                     them; regions that touch through free space without a doorway get a "passage"
+                     entrance at the middle of the contact.
+
+Rooms joined by an open-plan opening (no wall) cannot be separated by geometry alone and come out
+as one region.
+
+Grid frame: the occupancy map's (``cell (row, col)`` centre at ``origin + ((col + 0.5) * res,
+(row + 0.5) * res)``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import ndimage
+
+from .occupancy import FREE, OCCUPIED, OccupancyMap
+
+
+@dataclass(frozen=True)
+class RoomSegConfig:
+    """Parameters of :func:`segment_regions` (chosen on ``lognav.seeds.TUNE_HOUSE_SEEDS`` houses)."""
+
+    wall_min_length: float = 0.3
+    """Shortest straight occupied run that counts as a wall piece [m]."""
+    wall_min_faced: float = 0.2
+    """Length of a wall piece that must be seen from both sides [m] (else: furniture or outer wall)."""
+    wall_max_thickness: float = 0.3
+    """Thickest occupied run across a wall [m] (walls are ~0.1 m plus sensing noise)."""
+    door_min_width: float = 0.5
+    """Narrowest doorway gap [m]."""
+    door_max_width: float = 2.6
+    """Widest doorway gap [m]; wider gaps are open-plan openings."""
+    jamb_length: float = 0.5
+    """Length of wall examined beside a doorway gap [m]."""
+    jamb_face_depth: float = 0.15
+    """A wall is seen from a side when free space lies this close to it [m]."""
+    jamb_min_faced: float = 0.15
+    """Length of each jamb that must be seen from both sides [m] (a real wall between two rooms)."""
+    passage_depth: float = 0.3
+    """A doorway needs observed free space this deep on both sides [m]."""
+    passage_free_fraction: float = 0.6
+    """Share of free cells required in that space."""
+    seed_erosion: float = 0.1
+    """Free space is eroded by this radius before seeding, so narrower slits join no seeds [m]."""
+    seed_min_area: float = 0.25
+    """Free-space components smaller than this do not seed a region [m^2]."""
+    min_region_area: float = 1.5
+    """Regions smaller than this join their neighbour [m^2]."""
+    merge_doorless: bool = True
+    """Merge regions that no doorway leads into with the neighbour they touch most."""
+    merge_contact: float = 0.8
+    """Regions touching over more than this without a wall or doorway between them merge [m]."""
+    manhattan: bool = True
+    """Estimate the dominant wall direction and rotate the map so walls run along the axes."""
+
+
+@dataclass
+class Doorway:
+    """A gap in a wall line.
+
+    Attributes
+    ----------
+    position : (2,) float, world frame [m]
+        Centre of the gap.
+    width : float [m]
+    yaw : float [rad]
+        Direction of the wall line.
+    regions : tuple of (int, int)
+        Region labels on the two sides (0 = none).
+    kind : {"door", "passage"}
+    """
+
+    position: np.ndarray
+    width: float
+    yaw: float
+    regions: tuple = (0, 0)
+    kind: str = "door"
+
+
+@dataclass
+class Segmentation:
+    """Result of :func:`segment_regions`.
+
+    Attributes
+    ----------
+    labels : (rows, cols) int32
+        Region label per cell of the occupancy grid (0 = no region: outside, walls).
+    walls : (rows, cols) bool
+        Cells of detected wall lines.
+    doorways : list of Doorway
+        Entrances between two different regions (doors and passages).
+    origin : (2,) float [m], resolution : float [m]
+        The grid frame (the occupancy map's).
+    angle : float [rad]
+        The dominant wall direction that was removed before processing.
+    """
+
+    labels: np.ndarray
+    walls: np.ndarray
+    doorways: list = field(default_factory=list)
+    origin: np.ndarray = None
+    resolution: float = 0.05
+    angle: float = 0.0
+
+    @property
+    def region_ids(self) -> list[int]:
+        return [int(v) for v in np.unique(self.labels) if v > 0]
+
+    def to_world(self, cells) -> np.ndarray:
+        """(n, 2) float [m]: centres of ``cells`` (n, 2) int ``(row, col)``."""
+        cells = np.asarray(cells).reshape(-1, 2)
+        return self.origin + (cells[:, ::-1] + 0.5) * self.resolution
+
+    def to_cells(self, xy) -> np.ndarray:
+        """(n, 2) int ``(row, col)`` of world points ``xy`` (n, 2) [m]."""
+        rc = np.floor((np.asarray(xy, float).reshape(-1, 2) - self.origin) / self.resolution).astype(int)
+        return rc[:, ::-1]
+
+
+# -- small array helpers ---------------------------------------------------------------------------
+def run_lengths(mask: np.ndarray) -> np.ndarray:
+    """Length of the horizontal run of True cells each cell belongs to (0 where False).
+
+    Parameters
+    ----------
+    mask : (rows, cols) bool
+
+    Returns
+    -------
+    (rows, cols) int
+    """
+    rows, cols = mask.shape
+    padded = np.zeros((rows, cols + 2), bool)
+    padded[:, 1:-1] = mask
+    flat = padded.ravel().astype(np.int8)
+    d = np.diff(flat)
+    starts = np.flatnonzero(d == 1) + 1
+    ends = np.flatnonzero(d == -1) + 1
+    out = np.zeros(flat.size, np.int32)
+    lengths = ends - starts
+    if len(lengths):
+        marks = np.zeros(flat.size + 1, np.int64)
+        np.add.at(marks, starts, lengths)
+        np.add.at(marks, ends, -lengths)
+        out = np.cumsum(marks)[:-1].astype(np.int32)
+    return out.reshape(rows, cols + 2)[:, 1:-1]
+
+
+def dominant_angle(occupied: np.ndarray) -> float:
+    """Dominant wall direction modulo 90 deg [rad], in ``[-pi/4, pi/4)``, from occupied cells.
+
+    Uses the orientation histogram of the occupancy edges (structure-tensor style, doubled angles
+    folded to 4x so that perpendicular walls vote together).
+    """
+    img = ndimage.gaussian_filter(occupied.astype(float), 1.0)
+    gy, gx = ndimage.sobel(img, 0), ndimage.sobel(img, 1)
+    mag = np.hypot(gx, gy)
+    keep = mag > 0.1 * (mag.max() + 1e-12)
+    if keep.sum() < 20:
+        return 0.0
+    theta = np.arctan2(gy[keep], gx[keep])
+    z = np.sum(mag[keep] * np.exp(4j * theta))
+    return float(np.angle(z) / 4.0)
+
+
+class _Frame:
+    """A grid rotated by ``angle`` about its centre so that walls at ``angle`` run along the axes.
+
+    ``orig_rc = M @ work_rc + offset`` with ``M = [[cos, sin], [-sin, cos]]`` on ``(row, col)``
+    (rows are world y, columns world x).
+    """
+
+    def __init__(self, shape, angle: float):
+        self.angle = float(angle)
+        self.shape = tuple(shape)
+        c, s = np.cos(angle), np.sin(angle)
+        self.M = np.array([[c, s], [-s, c]])
+        rows, cols = shape
+        self.work_shape = (int(np.ceil(abs(c) * rows + abs(s) * cols)) + 2,
+                           int(np.ceil(abs(s) * rows + abs(c) * cols)) + 2)
+        self.c_orig = (np.array(shape) - 1) / 2.0
+        self.c_work = (np.array(self.work_shape) - 1) / 2.0
+        self.offset = self.c_orig - self.M @ self.c_work
+
+    def to_work(self, arr: np.ndarray, cval) -> np.ndarray:
+        """Resample an original grid onto the work grid (nearest cell)."""
+        return ndimage.affine_transform(arr, self.M, offset=self.offset, output_shape=self.work_shape,
+                                        order=0, mode="constant", cval=cval, prefilter=False)
+
+    def to_orig(self, arr: np.ndarray, cval=0) -> np.ndarray:
+        """Resample a work grid back onto the original grid (nearest cell)."""
+        Mi = self.M.T
+        return ndimage.affine_transform(arr, Mi, offset=self.c_work - Mi @ self.c_orig, output_shape=self.shape,
+                                        order=0, mode="constant", cval=cval, prefilter=False)
+
+    def rc_to_orig(self, rc) -> np.ndarray:
+        """(row, col) float of the work grid -> of the original grid."""
+        return self.M @ np.asarray(rc, float) + self.offset
+
+
+def _refine_angle(occupied: np.ndarray, angle: float, span_deg: float = 1.5, step_deg: float = 0.1) -> float:
+    """The angle near ``angle`` whose rotation makes the occupied cells' row and column profiles
+    sharpest (walls fall in few rows/columns)."""
+    best, best_score = angle, -np.inf
+    occ = occupied.astype(np.uint8)
+    for d in np.arange(-span_deg, span_deg + 1e-9, step_deg):
+        a = angle + np.deg2rad(d)
+        w = _Frame(occ.shape, a).to_work(occ, 0).astype(float)
+        score = np.sum(w.sum(1) ** 2) + np.sum(w.sum(0) ** 2)
+        if score > best_score:
+            best, best_score = a, score
+    return float(best)
+
+
+# -- the segmentation -------------------------------------------------------------------------------
+def _wall_pieces(occ: np.ndarray, free: np.ndarray, inside: np.ndarray, res: float, cfg: RoomSegConfig,
+                 perpendicular: np.ndarray | None = None):
+    """Horizontal wall pieces.
+
+    Returns
+    -------
+    pieces : list of (r0, r1, c0, c1)
+        Inclusive boxes of the walls seen from both sides, extended along their line.
+    wall, strong : (rows, cols) bool
+        All wall cells; those of walls seen from both sides.
+    core : (rows, cols) bool
+        The thin runs of walls seen from both sides, not extended.
+    """
+    min_len = max(2, int(round(cfg.wall_min_length / res)))
+    max_th = max(1, int(round(cfg.wall_max_thickness / res)))
+    hrun = run_lengths(occ)
+    vrun = run_lengths(occ.T).T
+    thin_long = occ & (hrun >= min_len) & (vrun <= max_th)
+    if perpendicular is None:
+        perpendicular = np.zeros_like(occ)
+    face = max(1, int(round(cfg.jamb_face_depth / res)))
+    min_faced = max(1, int(round(cfg.wall_min_faced / res)))
+    labels, n = ndimage.label(thin_long, structure=np.ones((3, 3)))
+    pieces = []
+    wall = np.zeros_like(occ)
+    strong = np.zeros_like(occ)
+    core_mask = np.zeros_like(occ)
+    for k, sl in enumerate(ndimage.find_objects(labels), start=1):
+        if sl is None:
+            continue
+        c0, c1 = sl[1].start, sl[1].stop - 1
+        if c1 - c0 + 1 < min_len:
+            continue
+        # the wall's core band: rows the piece fills along much of its length (bits of furniture
+        # touching the wall do not widen it)
+        per_row = (labels[sl] == k).sum(1)
+        core = np.flatnonzero(per_row >= 0.3 * per_row.max())
+        r0, r1 = sl[0].start + int(core.min()), sl[0].start + int(core.max())
+        if r1 - r0 + 1 > max_th + 2:
+            continue
+        # a wall between rooms is seen from both sides somewhere; a furniture face seen from the
+        # room (unknown behind it) or the house's outer wall is not a room boundary
+        above = free[r1 + 1:r1 + 1 + face, c0:c1 + 1].any(0)
+        below = free[max(0, r0 - face):r0, c0:c1 + 1].any(0)
+        two_faced = (above & below).sum() >= min_faced
+        # extend along the line: a wall seen from both sides until free space (through furniture
+        # against it and what furniture hides: a wall with a bed on one side and a wardrobe on the
+        # other); a one-sided piece (a furniture face, a wall of an unvisited room) only through
+        # occupied cells
+        band = slice(r0, r1 + 1)
+        e0, e1 = c0, c1
+        if two_faced:
+            go = lambda c: free[band, c].mean() < 0.5 and inside[band, c].all()  # noqa: E731
+        else:
+            go = lambda c: occ[band, c].mean() >= 0.5  # noqa: E731
+        e1 = _walk(e1, 1, go, perpendicular, band, occ.shape[1])
+        e0 = _walk(e0, -1, go, perpendicular, band, occ.shape[1])
+        if two_faced:  # doorways are searched from the ends of walls between rooms only
+            pieces.append((r0, r1, e0, e1))
+        wall[band, e0:e1 + 1] = True
+        if two_faced:
+            strong[band, e0:e1 + 1] = True
+            core_mask[labels == k] = True
+        wall[labels == k] = True
+    return pieces, wall, strong, core_mask
+
+
+def _faced(occ, free, r0, r1, c, step, length, face) -> int:
+    """Columns of the occupied run starting at column ``c`` (walking ``step``) with free cells
+    within ``face`` cells on both sides of the band ``r0..r1``."""
+    rows, cols = occ.shape
+    band = slice(r0, r1 + 1)
+    n = 0
+    for _ in range(length):
+        if not (0 <= c < cols) or not occ[band, c].any():
+            break
+        below = free[max(0, r0 - face):r0, c].any()
+        above = free[r1 + 1:min(rows, r1 + 1 + face), c].any()
+        n += int(below and above)
+        c += step
+    return n
+
+
+def _doorway_gaps(pieces, occ: np.ndarray, free: np.ndarray, res: float, cfg: RoomSegConfig):
+    """Gaps along horizontal wall lines: list of (r0, r1, c0, c1) inclusive boxes of the gap."""
+    rows, cols = occ.shape
+    min_gap = int(np.ceil(cfg.door_min_width / res))
+    max_gap = int(np.floor(cfg.door_max_width / res))
+    depth = max(1, int(round(cfg.passage_depth / res)))
+    jamb = max(1, int(round(cfg.jamb_length / res)))
+    face = max(1, int(round(cfg.jamb_face_depth / res)))
+    min_faced = max(1, int(round(cfg.jamb_min_faced / res)))
+    end = max(1, int(round(0.2 / res)))
+    min_end = max(1, end // 2)
+    gaps = []
+    for r0, r1, c0, c1 in pieces:
+        band = slice(r0, r1 + 1)
+        for step, start in ((1, c1 + 1), (-1, c0 - 1)):
+            # skip a ragged wall end (some rows of the band reach a cell or two farther)
+            for _ in range(3):
+                if 0 <= start < cols and occ[band, start].any():
+                    start += step
+            c, width, hit = start, 0, False
+            while 0 <= c < cols and width <= max_gap:
+                if occ[band, c].any():
+                    hit = True
+                    break
+                if free[band, c].mean() < 0.5:
+                    break
+                width += 1
+                c += step
+            if not hit or not (min_gap <= width <= max_gap):
+                continue
+            # both jambs must be walls seen from both sides (not furniture, not a perpendicular wall)
+            # (the first cells of a jamb too: a gap ending in a T-junction crosses a corridor)
+            if (_faced(occ, free, r0, r1, c, step, jamb, face) < min_faced
+                    or _faced(occ, free, r0, r1, c, step, end, face) < min_end):
+                continue
+            if (_faced(occ, free, r0, r1, start - step, -step, jamb, face) < min_faced
+                    or _faced(occ, free, r0, r1, start - step, -step, end, face) < min_end):
+                continue
+            g0, g1 = (start, c - 1) if step == 1 else (c + 1, start)
+            # free space on both sides of the middle of the gap
+            m = max(1, (g1 - g0 + 1) // 5)
+            mid = slice(g0 + m, g1 - m + 1)
+            below = free[max(0, r0 - depth):r0, mid]
+            above = free[r1 + 1:min(rows, r1 + 1 + depth), mid]
+            if below.size == 0 or above.size == 0:
+                continue
+            if below.mean() < cfg.passage_free_fraction or above.mean() < cfg.passage_free_fraction:
+                continue
+            gaps.append((r0, r1, g0, g1))
+    # de-duplicate (the two jambs find the same gap)
+    out = []
+    for g in sorted(gaps, key=lambda g: (g[2], g[0])):
+        for i, h in enumerate(out):
+            if g[2] <= h[3] and h[2] <= g[3] and abs((g[0] + g[1]) - (h[0] + h[1])) <= 4:
+                out[i] = (min(g[0], h[0]), max(g[1], h[1]), min(g[2], h[2]), max(g[3], h[3]))
+                break
+        else:
+            out.append(g)
+    return out
+
+
+def _walk(c: int, step: int, go, perpendicular, band, n_cols: int) -> int:
+    """Last column reached from ``c`` walking ``step`` while ``go(column)``; a walk stops after
+    crossing a perpendicular wall (a wall line does not run on into the next room)."""
+    crossing = False
+    while 0 <= c + step < n_cols and go(c + step):
+        nxt = perpendicular[band, c + step].any()
+        if crossing and not nxt:
+            break
+        crossing = crossing or nxt
+        c += step
+    return c
+
+
+def _extend_line(walls, occ, free, inside, perpendicular, r0, r1, c, step) -> None:
+    """Mark band ``r0..r1`` as wall from column ``c`` on (walking ``step``) until free space
+    (the first few columns, a ragged jamb, only need an occupied cell)."""
+    band = slice(r0, r1 + 1)
+    start = c
+
+    def go(col):
+        if not inside[band, col].all():
+            return False
+        return free[band, col].mean() < 0.5 or (abs(col - start) < 3 and occ[band, col].any())
+
+    if not (0 <= c < walls.shape[1]) or not go(c):
+        return
+    end = _walk(c, step, go, perpendicular, band, walls.shape[1])
+    lo, hi = min(c, end), max(c, end)
+    walls[band, lo:hi + 1] = True
+
+
+def _contacts(labels: np.ndarray, allowed: np.ndarray | None = None) -> dict:
+    """Count 4-neighbour label contacts: {(a, b): number of touching cell pairs}, a < b."""
+    out: dict = {}
+    for a, b in ((labels[:, :-1], labels[:, 1:]), (labels[:-1, :], labels[1:, :])):
+        m = (a > 0) & (b > 0) & (a != b)
+        if not m.any():
+            continue
+        lo, hi = np.minimum(a[m], b[m]), np.maximum(a[m], b[m])
+        pairs, counts = np.unique(np.stack([lo, hi], 1), axis=0, return_counts=True)
+        for (p, q), n in zip(pairs, counts):
+            out[(int(p), int(q))] = out.get((int(p), int(q)), 0) + int(n)
+    return out
+
+
+def _relabel(labels: np.ndarray, mapping: dict) -> np.ndarray:
+    lut = np.arange(labels.max() + 1)
+    for k, v in mapping.items():
+        lut[k] = v
+    # resolve chains
+    for _ in range(len(mapping) + 1):
+        nxt = lut[lut]
+        if np.array_equal(nxt, lut):
+            break
+        lut = nxt
+    return lut[labels]
+
+
+def _segment_aligned(grid: np.ndarray, res: float, cfg: RoomSegConfig):
+    """Segment an axis-aligned grid; returns labels, walls, gap boxes [(axis, r0, r1, c0, c1)]."""
+    from skimage.segmentation import watershed
+
+    occ = grid == OCCUPIED
+    free = grid == FREE
+    occ = ndimage.binary_closing(occ, structure=np.ones((3, 3))) | occ
+    free &= ~occ
+    # interior of the house: everything observed plus what it encloses
+    known = ndimage.binary_closing(occ | free, structure=np.ones((5, 5)), border_value=0) | occ | free
+    inside = ndimage.binary_fill_holes(known)
+    # the walls seen from both sides in each direction first: a wall line extended along itself
+    # stops after crossing one of those (it does not run on into the next room)
+    perp_h = _wall_pieces(occ, free, inside, res, cfg)[3]
+    perp_v = _wall_pieces(occ.T, free.T, inside.T, res, cfg)[3].T
+    pieces_h, wall_h, strong_h, _ = _wall_pieces(occ, free, inside, res, cfg, perp_v)
+    pieces_v, wall_v, strong_v, _ = _wall_pieces(occ.T, free.T, inside.T, res, cfg, perp_h.T)
+    walls = wall_h | wall_v.T
+    strong = strong_h | strong_v.T  # walls seen from both sides (room boundaries)
+    gaps = [("h",) + g for g in _doorway_gaps(pieces_h, occ, free, res, cfg)]
+    gaps += [("v",) + g for g in _doorway_gaps(pieces_v, occ.T, free.T, res, cfg)]
+    # a doorway's jambs are walls: continue both along the line through what is not free space
+    # (the wall beside a door may be hidden by furniture on both of its sides)
+    for axis, r0, r1, c0, c1 in gaps:
+        for w in (walls, strong):
+            if axis == "h":
+                w, o, f, ins, perp = w, occ, free, inside, perp_v
+            else:
+                w, o, f, ins, perp = w.T, occ.T, free.T, inside.T, perp_h.T
+            for c, step in ((c1 + 1, 1), (c0 - 1, -1)):
+                _extend_line(w, o, f, ins, perp, r0, r1, c, step)
+    bridge = np.zeros_like(occ)
+    for axis, r0, r1, c0, c1 in gaps:
+        rr = slice(max(0, r0 - 1), r1 + 2)
+        cc = slice(max(0, c0 - 1), c1 + 2)
+        if axis == "h":
+            bridge[rr, cc] = True
+        else:
+            bridge[cc, rr] = True
+    # seeds: free-space components with doorways closed
+    seed_mask = free & ~bridge & ~walls
+    if cfg.seed_erosion > 0:  # slits (sensing leaks at wall joints) do not join two seeds
+        k = int(round(cfg.seed_erosion / res))
+        disk = np.add.outer(np.arange(-k, k + 1) ** 2, np.arange(-k, k + 1) ** 2) <= k * k
+        seed_mask = ndimage.binary_erosion(seed_mask, structure=disk)
+    seeds, n = ndimage.label(seed_mask)
+    if n == 0:
+        return np.zeros(grid.shape, np.int32), walls, []
+    sizes = np.bincount(seeds.ravel(), minlength=n + 1)
+    small = sizes * res * res < cfg.seed_min_area
+    small[0] = True
+    seeds[small[seeds]] = 0
+    flood_mask = inside & ~walls & ~bridge
+    labels = watershed(np.zeros(grid.shape, np.float32), markers=seeds, mask=flood_mask, connectivity=1)
+    labels = labels.astype(np.int32)
+    # merge regions one room split by furniture: long contact without a wall between them
+    contact_cells = max(1, int(round(cfg.merge_contact / res)))
+    for _ in range(50):
+        contacts = _contacts(labels)
+        merge = {b: a for (a, b), n_touch in contacts.items() if n_touch >= contact_cells}
+        if not merge:
+            break
+        labels = _relabel(labels, merge)
+    # small regions join the neighbour they touch most (through walls too: dilate once)
+    min_cells = cfg.min_region_area / (res * res)
+    for _ in range(50):
+        ids, sizes = np.unique(labels[labels > 0], return_counts=True)
+        small_ids = [int(i) for i, s in zip(ids, sizes) if s < min_cells]
+        if not small_ids:
+            break
+        grown = _grow(labels, 4)
+        grown[strong] = 0  # touching across a wall between rooms does not count
+        contacts = _contacts(grown)
+        mapping = {}
+        for s in small_ids:
+            best, best_n = 0, 0
+            for (a, b), n_touch in contacts.items():
+                if s in (a, b):
+                    other = b if a == s else a
+                    if other not in small_ids or other < s:
+                        if n_touch > best_n:
+                            best, best_n = other, n_touch
+            mapping[s] = best
+        labels = _relabel(labels, mapping)
+        if all(v == 0 for v in mapping.values()):
+            break
+    # a region no doorway leads into is a piece of a room cut off by a furniture line seen from
+    # both sides (a dining set across a narrow room): it joins the neighbour it touches most
+    if cfg.merge_doorless:
+        for _ in range(50):
+            ids = [int(i) for i in np.unique(labels) if i > 0]
+            if len(ids) < 2:
+                break
+            with_door = {r for a, b in _gap_sides(labels, gaps, res) if a != b for r in (a, b)}
+            doorless = [i for i in ids if i not in with_door]
+            if not doorless:
+                break
+            grown = _grow(labels, 4)
+            grown[strong] = 0
+            contacts = _contacts(grown)
+            merge = None
+            for d in doorless:
+                touching = {(b if a == d else a): n for (a, b), n in contacts.items() if d in (a, b)}
+                if touching:
+                    merge = (d, max(touching, key=touching.get))
+                    break
+            if merge is None:
+                break
+            labels = _relabel(labels, {merge[0]: merge[1]})
+    return labels, walls, gaps
+
+
+def _gap_sides(labels: np.ndarray, gaps, res: float) -> list[tuple[int, int]]:
+    """Region labels on the two sides of each doorway gap (0 = none), in the gaps' order."""
+    depth = max(2, int(round(0.5 / res)))
+    rows, cols = labels.shape
+    out = []
+    for axis, r0, r1, c0, c1 in gaps:
+        sides = []
+        for direction in (-1, 1):
+            found = 0
+            start = r0 - 2 if direction < 0 else r1 + 2
+            for k in range(depth):
+                r = start + direction * k
+                if axis == "h":
+                    line = labels[r, c0:c1 + 1] if 0 <= r < rows else np.zeros(0, int)
+                else:
+                    line = labels[c0:c1 + 1, r] if 0 <= r < cols else np.zeros(0, int)
+                line = line[line > 0]
+                if line.size:
+                    found = int(np.bincount(line).argmax())
+                    break
+            sides.append(found)
+        out.append(tuple(sides))
+    return out
+
+
+def _grow(labels: np.ndarray, cells: int) -> np.ndarray:
+    from skimage.segmentation import expand_labels
+
+    return expand_labels(labels, cells)
+
+
+def segment_regions(occupancy: OccupancyMap, config: RoomSegConfig | None = None) -> Segmentation:
+    """Segment an observed occupancy map into regions and find the doorways between them.
+
+    Parameters
+    ----------
+    occupancy : OccupancyMap
+        Observed occupancy (its ``grid``); nothing else is read.
+    config : RoomSegConfig
+
+    Returns
+    -------
+    Segmentation
+    """
+    cfg = config or RoomSegConfig()
+    res = occupancy.resolution
+    grid = occupancy.grid
+    if grid.size == 0:
+        return Segmentation(np.zeros((0, 0), np.int32), np.zeros((0, 0), bool), [], np.zeros(2), res)
+    angle = dominant_angle(grid == OCCUPIED) if cfg.manhattan else 0.0
+    rotated = abs(angle) > np.deg2rad(1.0)
+    frame = None
+    if rotated:
+        angle = _refine_angle(grid == OCCUPIED, angle)
+        frame = _Frame(grid.shape, angle)
+        work = frame.to_work(grid, cval=-1).astype(np.int8)
+    else:
+        angle, work = 0.0, grid
+    labels_w, walls_w, gaps = _segment_aligned(work, res, cfg)
+    if rotated:
+        labels = frame.to_orig(labels_w, 0)
+        walls = frame.to_orig(walls_w.astype(np.uint8), 0) > 0
+    else:
+        labels, walls = labels_w, walls_w
+    # tidy label ids 1..n (a region lost in the resampling disappears)
+    ids = [v for v in np.unique(labels) if v > 0]
+    lut = np.zeros(int(max(labels.max(), labels_w.max())) + 1, np.int32)
+    for i, v in enumerate(ids, start=1):
+        lut[v] = i
+    labels = lut[labels]
+    labels_w = lut[labels_w]
+    seg = Segmentation(labels, walls, [], np.asarray(occupancy.origin, float), res, angle)
+    seg.doorways = _doorways(seg, labels_w, gaps, frame, cfg)
+    return seg
+
+
+def _doorways(seg: Segmentation, labels_w, gaps, frame, cfg) -> list:
+    res = seg.resolution
+    depth = max(2, int(round(0.5 / res)))
+    rows, cols = labels_w.shape
+    out = []
+    pairs_with_door = set()
+    for (axis, r0, r1, c0, c1), sides in zip(gaps, _gap_sides(labels_w, gaps, res)):
+        cm = (c0 + c1) / 2.0
+        rm = (r0 + r1) / 2.0
+        if sides[0] == 0 or sides[1] == 0 or sides[0] == sides[1]:
+            continue
+        centre_rc = np.array([rm, cm]) if axis == "h" else np.array([cm, rm])
+        if frame is not None:
+            centre_rc = frame.rc_to_orig(centre_rc)
+        position = seg.origin + (centre_rc[::-1] + 0.5) * res
+        yaw = (0.0 if axis == "h" else np.pi / 2) + seg.angle
+        a, b = sorted(sides)
+        pairs_with_door.add((a, b))
+        out.append(Doorway(position, float((c1 - c0 + 1) * res), float(yaw), (a, b), "door"))
+    # passages: regions touching through observed space without a doorway
+    labels = seg.labels
+    contacts = _contacts(labels)
+    for (a, b), n in contacts.items():
+        if (a, b) in pairs_with_door or n < 3:
+            continue
+        m = np.zeros(labels.shape, bool)
+        for x, y in ((labels[:, :-1], labels[:, 1:]), (labels[:-1, :], labels[1:, :])):
+            hit = ((x == a) & (y == b)) | ((x == b) & (y == a))
+            if x.shape[1] != labels.shape[1]:
+                m[:, :-1] |= hit
+            else:
+                m[:-1, :] |= hit
+        cells = np.argwhere(m)
+        centre = cells[np.argmin(np.linalg.norm(cells - cells.mean(0), axis=1))]
+        out.append(Doorway(seg.to_world(centre)[0], float(n * res), 0.0, (a, b), "passage"))
+    return out
