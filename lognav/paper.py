@@ -13,7 +13,10 @@ from pathlib import Path
 from .provenance import REPO_ROOT, provenance, write_json
 
 KERNEL = "lognav"
-QUICK_PARAMETERS = {"00_scenes": {"width": 160, "height": 120}}
+QUICK_PARAMETERS = {
+    "00_scenes": {"width": 160, "height": 120},
+    "01_scene_representation": {"n_rooms": 4, "width": 160, "height": 120, "field_seconds": 10.0},
+}
 """Small parameters per notebook for ``--quick`` runs (the tests use the same)."""
 
 

@@ -308,7 +308,8 @@ def map_scene(scene, exploration=None, mapping: MappingConfig | None = None, enc
         shutil.rmtree(partial, ignore_errors=True)  # an interrupted run restarts its house
         result = explore(scene, exploration, recording_dir=partial, seed=seed, progress=progress)
         summary = {"coverage": result.coverage, "path_length_m": result.path_length, "n_frames": result.n_frames,
-                   "stop_reason": result.stop_reason, "duration_s": result.duration_s}
+                   "stop_reason": result.stop_reason, "duration_s": result.duration_s,
+                   "path": np.round(np.asarray(result.path), 3).tolist()}
         atomic_write_text(partial / "exploration_summary.json", json.dumps(summary, indent=1))
         shutil.rmtree(folder, ignore_errors=True)
         partial.rename(folder)
