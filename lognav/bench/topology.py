@@ -100,15 +100,31 @@ def explore_available() -> bool:
 
 
 def observe(scene: Scene, source: str = "explore", seed: int = 0, n_poses: int = 150, width: int = 160,
-            height: int = 120) -> OccupancyMap:
-    """The observed occupancy of a house: frontier exploration from a start drawn by ``seed``
-    (``source="explore"``, :func:`lognav.explore.frontier.explore` at ``width`` x ``height``) or
-    :func:`scan_occupancy` (``source="scan"``)."""
+            height: int = 120, info: dict | None = None) -> OccupancyMap:
+    """The observed occupancy of a house.
+
+    Parameters
+    ----------
+    scene : Scene
+    source : {"explore", "scan"}
+        Frontier exploration from a start drawn by ``seed`` (:func:`lognav.explore.frontier.explore`
+        at ``width`` x ``height``) or :func:`scan_occupancy`.
+    seed, n_poses, width, height
+        See :func:`scan_occupancy` and :func:`lognav.explore.frontier.explore`.
+    info : dict, optional
+        Filled with the exploration's summary (coverage of the true navigable area: evaluation only).
+    """
     if source == "explore":
         from ..explore.frontier import ExplorationConfig, explore
 
-        return explore(scene, ExplorationConfig(width=width, height=height), seed=seed, progress=False).occupancy
+        result = explore(scene, ExplorationConfig(width=width, height=height), seed=seed, progress=False)
+        if info is not None:
+            info.update(coverage=round(float(result.coverage), 4), stop_reason=result.stop_reason,
+                        n_frames=int(result.n_frames), path_length_m=round(float(result.path_length), 2))
+        return result.occupancy
     if source == "scan":
+        if info is not None:
+            info.update(n_poses=n_poses)
         return scan_occupancy(scene, n_poses=n_poses, seed=seed, width=width, height=height)
     raise ValueError(f"source must be 'explore' or 'scan', got {source!r}")
 
@@ -355,14 +371,15 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
     for set_name, name, load in tqdm(_houses(seeds, n_procthor), desc="topology", disable=not progress):
         scene = load()
         t0 = time.perf_counter()
-        occ = observe(scene, source, seed=seed, n_poses=n_poses, width=width, height=height)
+        info: dict = {}
+        occ = observe(scene, source, seed=seed, n_poses=n_poses, width=width, height=height, info=info)
         t_observe = time.perf_counter() - t0
         t0 = time.perf_counter()
         graph = build_topology(occ)  # shape-only room types (no object observations)
         t_extract = time.perf_counter() - t0
         timings.append(t_extract)
         row = {"set": set_name, "house": name, "n_gt_rooms_as_given": len(scene.rooms),
-               "observe_s": round(t_observe, 2), "extract_s": round(t_extract, 3)}
+               "observe_s": round(t_observe, 2), "extract_s": round(t_extract, 3), "observation": info}
         row.update(score_house(graph, scene, occ.shape, occ.origin, occ.resolution))
         row["no_objects_n_type_correct"] = row["merged_n_type_correct"]
         graph.assign_room_types(oracle_objects(scene, occ))
@@ -371,7 +388,8 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
         row["merged_n_type_correct"] = oracle["merged_n_type_correct"]
         rows.append(row)
         if graphs_dir is not None:
-            graph.metadata.update(house=name, source=source)
+            graph.metadata.update(house=name, source=source,
+                                  room_types_from="ORACLE: ground-truth categories of the objects the map observed")
             graph.to_json(Path(graphs_dir) / f"{name}.json")
     figures = {}
     for set_name in ("procedural", "procthor"):

@@ -10,25 +10,33 @@ where the free space narrows between walls. We keep that shape but find doorways
 *gaps in wall lines*, which also works for the 2 m wide doorways of ProcTHOR houses (as wide as a
 small room, so no clearance threshold can tell them from the room)::
 
-    1. orientation   the two perpendicular dominant wall directions (Manhattan world) are estimated
-                     from the occupied cells; the map is rotated so that walls run along the axes
-                     (a no-op for axis-aligned houses);
+    1. orientation   the dominant wall direction (Manhattan world: walls in two perpendicular
+                     directions) is estimated from the occupied cells' edge orientations and refined
+                     by profile sharpness; the map is resampled so that walls run along the grid axes
+                     (nothing happens for an axis-aligned house);
     2. walls         occupied cells in long (>= wall_min_length) and thin (<= wall_max_thickness)
-                     straight runs; each wall piece is extended along its own line through thicker
-                     occupied cells (a wall with a cabinet in front of it stays a wall);
-    3. doorways      from each end of a wall piece, walk along the wall's line: observed-free cells
+                     straight runs. A piece seen from both sides (free space within jamb_face_depth
+                     on both sides over wall_min_faced) is a wall between rooms: it is extended along
+                     its line until free space (through furniture standing against it and what that
+                     furniture hides), stopping after it crosses a perpendicular wall; a piece seen
+                     from one side only (a furniture face, an outer wall) only through occupied cells;
+    3. doorways      from each end of a two-sided wall, walk along its line: observed-free cells
                      followed by an occupied cell (the other jamb) after door_min_width..door_max_width
-                     make a doorway when the space on both sides of the gap is observed free (a
-                     door is walked through); its centre is the entrance position;
-    4. seeds         connected components of observed-free cells with walls' doorway gaps closed;
+                     make a doorway when both jambs are walls seen from both sides right at the gap
+                     (not furniture; not a perpendicular wall, which is how a corridor crossing looks)
+                     and the space on both sides of the gap is observed free; the jambs' lines are
+                     continued as walls through what is not free space;
+    4. seeds         connected components of observed-free cells (eroded by seed_erosion, so sensing
+                     slits at wall joints join nothing) with walls and doorway gaps removed;
     5. watershed     the seeds flood the house's interior (free, furniture and enclosed unknown
-                     cells) without crossing walls or doorways (a breadth-first watershed);
-    6. merging       regions that touch over more than merge_contact without a wall between them
-                     (one room split by furniture) are merged; regions smaller than min_region_area
-                     join the neighbour they touch most;
+                     cells) without crossing walls or doorway gaps (a breadth-first watershed);
+    6. merging       regions touching over more than merge_contact without a wall between them (one
+                     room split by furniture) merge; regions smaller than min_region_area, and
+                     regions no doorway leads into (a room part cut off by a furniture line), join
+                     the neighbour they touch most without a two-sided wall between;
     7. entrances     a doorway with different regions on its two sides becomes an entrance between
-                     them; regions that touch through free space without a doorway get a "passage"
-                     entrance at the middle of the contact.
+                     them ("door"); regions that still touch without a doorway get a "passage"
+                     entrance at the middle of their contact.
 
 Rooms joined by an open-plan opening (no wall) cannot be separated by geometry alone and come out
 as one region.
@@ -67,6 +75,12 @@ class RoomSegConfig:
     """A wall is seen from a side when free space lies this close to it [m]."""
     jamb_min_faced: float = 0.15
     """Length of each jamb that must be seen from both sides [m] (a real wall between two rooms)."""
+    crossing_wall_length: float = 0.3
+    """A doorway may end at a wall crossing its line (a door flush with a corner) that reaches this
+    far beyond the line on both sides [m]."""
+    corner_door_wall_length: float = 0.8
+    """... when the wall on the other side of the gap is at least this long, thicker than one cell
+    and seen from both sides along most of it [m]."""
     passage_depth: float = 0.3
     """A doorway needs observed free space this deep on both sides [m]."""
     passage_free_fraction: float = 0.6
@@ -327,6 +341,22 @@ def _faced(occ, free, r0, r1, c, step, length, face) -> int:
     return n
 
 
+def _crossing_wall(occ, r0, r1, c, step, length: int) -> bool:
+    """Whether an occupied run crosses the band ``r0..r1`` at column ``c`` (or the next two
+    columns along ``step``), reaching ``length`` cells beyond the band on both sides."""
+    rows, cols = occ.shape
+    for k in range(3):
+        cc = c + k * step
+        if not (0 <= cc < cols):
+            break
+        col = occ[:, cc]
+        up = col[r1 + 1:min(rows, r1 + 1 + length)]
+        down = col[max(0, r0 - length):r0]
+        if len(up) == length and len(down) == length and up.all() and down.all():
+            return True
+    return False
+
+
 def _doorway_gaps(pieces, occ: np.ndarray, free: np.ndarray, res: float, cfg: RoomSegConfig):
     """Gaps along horizontal wall lines: list of (r0, r1, c0, c1) inclusive boxes of the gap."""
     rows, cols = occ.shape
@@ -338,6 +368,8 @@ def _doorway_gaps(pieces, occ: np.ndarray, free: np.ndarray, res: float, cfg: Ro
     min_faced = max(1, int(round(cfg.jamb_min_faced / res)))
     end = max(1, int(round(0.2 / res)))
     min_end = max(1, end // 2)
+    cross = max(1, int(round(cfg.crossing_wall_length / res)))
+    corner_len = max(1, int(round(cfg.corner_door_wall_length / res)))
     gaps = []
     for r0, r1, c0, c1 in pieces:
         band = slice(r0, r1 + 1)
@@ -357,14 +389,22 @@ def _doorway_gaps(pieces, occ: np.ndarray, free: np.ndarray, res: float, cfg: Ro
                 c += step
             if not hit or not (min_gap <= width <= max_gap):
                 continue
-            # both jambs must be walls seen from both sides (not furniture, not a perpendicular wall)
-            # (the first cells of a jamb too: a gap ending in a T-junction crosses a corridor)
-            if (_faced(occ, free, r0, r1, c, step, jamb, face) < min_faced
-                    or _faced(occ, free, r0, r1, c, step, end, face) < min_end):
-                continue
+            # the near jamb (this wall's end) must be a wall seen from both sides, right at the gap
+            # too: a wall whose line runs into a T-junction and on across a corridor is no door
             if (_faced(occ, free, r0, r1, start - step, -step, jamb, face) < min_faced
                     or _faced(occ, free, r0, r1, start - step, -step, end, face) < min_end):
                 continue
+            # the far jamb: the same, or a wall crossing the line (a door flush with a corner)
+            far_wall = (_faced(occ, free, r0, r1, c, step, jamb, face) >= min_faced
+                        and _faced(occ, free, r0, r1, c, step, end, face) >= min_end)
+            if not far_wall:
+                # only a solid wall may end at one: thicker than a furniture face, seen from both
+                # sides along most of a long stretch
+                if r1 - r0 + 1 < 2 or not _crossing_wall(occ, r0, r1, c, step, cross):
+                    continue
+                seg_len = c1 - c0 + 1
+                if seg_len < corner_len or _faced(occ, free, r0, r1, start - step, -step, seg_len, face) < 0.6 * seg_len:
+                    continue
             g0, g1 = (start, c - 1) if step == 1 else (c + 1, start)
             # free space on both sides of the middle of the gap
             m = max(1, (g1 - g0 + 1) // 5)
@@ -419,7 +459,7 @@ def _extend_line(walls, occ, free, inside, perpendicular, r0, r1, c, step) -> No
     walls[band, lo:hi + 1] = True
 
 
-def _contacts(labels: np.ndarray, allowed: np.ndarray | None = None) -> dict:
+def _contacts(labels: np.ndarray) -> dict:
     """Count 4-neighbour label contacts: {(a, b): number of touching cell pairs}, a < b."""
     out: dict = {}
     for a, b in ((labels[:, :-1], labels[:, 1:]), (labels[:-1, :], labels[1:, :])):
@@ -630,21 +670,19 @@ def segment_regions(occupancy: OccupancyMap, config: RoomSegConfig | None = None
     labels = lut[labels]
     labels_w = lut[labels_w]
     seg = Segmentation(labels, walls, [], np.asarray(occupancy.origin, float), res, angle)
-    seg.doorways = _doorways(seg, labels_w, gaps, frame, cfg)
+    seg.doorways = _doorways(seg, labels_w, gaps, frame, grid == FREE)
     return seg
 
 
-def _doorways(seg: Segmentation, labels_w, gaps, frame, cfg) -> list:
+def _doorways(seg: Segmentation, labels_w, gaps, frame, free) -> list:
+    """Entrances: doorway gaps with two different regions beside them, then passages."""
     res = seg.resolution
-    depth = max(2, int(round(0.5 / res)))
-    rows, cols = labels_w.shape
     out = []
     pairs_with_door = set()
     for (axis, r0, r1, c0, c1), sides in zip(gaps, _gap_sides(labels_w, gaps, res)):
-        cm = (c0 + c1) / 2.0
-        rm = (r0 + r1) / 2.0
         if sides[0] == 0 or sides[1] == 0 or sides[0] == sides[1]:
             continue
+        rm, cm = (r0 + r1) / 2.0, (c0 + c1) / 2.0
         centre_rc = np.array([rm, cm]) if axis == "h" else np.array([cm, rm])
         if frame is not None:
             centre_rc = frame.rc_to_orig(centre_rc)
@@ -653,20 +691,19 @@ def _doorways(seg: Segmentation, labels_w, gaps, frame, cfg) -> list:
         a, b = sorted(sides)
         pairs_with_door.add((a, b))
         out.append(Doorway(position, float((c1 - c0 + 1) * res), float(yaw), (a, b), "door"))
-    # passages: regions touching through observed space without a doorway
+    # passages: regions that touch through observed free space without a doorway between them
     labels = seg.labels
-    contacts = _contacts(labels)
-    for (a, b), n in contacts.items():
-        if (a, b) in pairs_with_door or n < 3:
+    for (a, b), n in _contacts(labels).items():
+        if (a, b) in pairs_with_door:
             continue
         m = np.zeros(labels.shape, bool)
-        for x, y in ((labels[:, :-1], labels[:, 1:]), (labels[:-1, :], labels[1:, :])):
-            hit = ((x == a) & (y == b)) | ((x == b) & (y == a))
-            if x.shape[1] != labels.shape[1]:
-                m[:, :-1] |= hit
-            else:
-                m[:-1, :] |= hit
-        cells = np.argwhere(m)
+        x, y = labels[:, :-1], labels[:, 1:]
+        m[:, :-1] |= ((x == a) & (y == b)) | ((x == b) & (y == a))
+        x, y = labels[:-1, :], labels[1:, :]
+        m[:-1, :] |= ((x == a) & (y == b)) | ((x == b) & (y == a))
+        cells = np.argwhere(m & free)
+        if len(cells) < 3:
+            continue
         centre = cells[np.argmin(np.linalg.norm(cells - cells.mean(0), axis=1))]
-        out.append(Doorway(seg.to_world(centre)[0], float(n * res), 0.0, (a, b), "passage"))
+        out.append(Doorway(seg.to_world(centre)[0], float(len(cells) * res), 0.0, (a, b), "passage"))
     return out

@@ -528,16 +528,19 @@ def build_topology(occupancy: OccupancyMap, objects=None, config: TopologyConfig
         if not ents:
             continue
         k = int(rid.split("_")[1]) + 1
-        # the region, its entrances' surroundings, on observed traversable cells
-        zone = ndimage.binary_dilation(labels == k, iterations=snap) & traversable
-        points = {rid: anchors_rc[rid]}
+        # the region and its entrances' surroundings, on observed traversable cells (a crop)
+        rr, cc = np.nonzero(labels == k)
+        r0, c0 = max(0, rr.min() - snap - 1), max(0, cc.min() - snap - 1)
+        r1, c1 = rr.max() + snap + 2, cc.max() + snap + 2
+        zone = ndimage.binary_dilation(labels[r0:r1, c0:c1] == k, iterations=snap) & traversable[r0:r1, c0:c1]
+        shift = np.array([r0, c0])
+        points = {rid: anchors_rc[rid] - shift}
         for e in ents:
-            p = _nearest_true(zone, ent_rc[e], snap)
-            points[e] = p
+            points[e] = _nearest_true(zone, ent_rc[e] - shift, snap)
         dist_maps = {}
-        for v, p in points.items():
-            if p is not None and zone[tuple(p)]:
-                dist_maps[v] = _geodesic_from(zone, p, res)
+        for v, pt in points.items():
+            if pt is not None and 0 <= pt[0] < zone.shape[0] and 0 <= pt[1] < zone.shape[1] and zone[tuple(pt)]:
+                dist_maps[v] = _geodesic_from(zone, pt, res)
         for e in ents:
             straight = float(np.linalg.norm(g.nodes[e]["position"] - g.nodes[rid]["anchor"]))
             dm = dist_maps.get(rid)

@@ -1,0 +1,248 @@
+"""Topometric graph: regions, entrances, edges, JSON, queries, room types and the benchmark scoring."""
+
+import time
+
+import networkx as nx
+import numpy as np
+import pytest
+
+from lognav.bench.topology import (
+    gt_doors,
+    iou_matrix,
+    match_by_distance,
+    match_by_iou,
+    opening_groups,
+    oracle_objects,
+    precision_recall,
+    scan_occupancy,
+    score_house,
+)
+from lognav.memory.topology import TopoGraph, TopologyError, build_topology, predict_room_type
+from lognav.scenes.model import Door, Room, Scene, Wall
+from lognav.seeds import TUNE_HOUSE_SEEDS
+
+DOOR_XY = np.array([4.0, 1.5])
+
+
+def _rot(points, angle, centre=(0.0, 0.0)):
+    c, s = np.cos(angle), np.sin(angle)
+    p = np.asarray(points, float) - centre
+    return p @ np.array([[c, s], [-s, c]]) + centre
+
+
+def two_room_scene(angle: float = 0.0) -> Scene:
+    """Rooms a = [0, 4] x [0, 3] and b = [4, 8] x [0, 3]; a 1 m door at (4, 1.5) in the wall between
+    them; the whole layout rotated by ``angle`` [rad] about the origin."""
+    outer = [(0, 0), (8, 0), (8, 3), (0, 3)]
+    walls = [Wall(f"w{i}", _rot([outer[i]], angle)[0], _rot([outer[(i + 1) % 4]], angle)[0]) for i in range(4)]
+    walls.append(Wall("mid", _rot([(4, 0)], angle)[0], _rot([(4, 3)], angle)[0], holes=[(1.0, 2.0, 0.0, 2.1)]))
+    rooms = [Room("a", "bedroom", _rot([(0, 0), (4, 0), (4, 3), (0, 3)], angle)),
+             Room("b", "office", _rot([(4, 0), (8, 0), (8, 3), (4, 3)], angle))]
+    door = Door("d", _rot([DOOR_XY], angle)[0], 1.0, np.pi / 2 + angle, ("a", "b"), "mid")
+    return Scene("two_rooms", rooms, walls, [door], [])
+
+
+@pytest.fixture(scope="module")
+def two_rooms():
+    scene = two_room_scene()
+    occ = scan_occupancy(scene, n_poses=30, seed=0)
+    return scene, occ, build_topology(occ)
+
+
+def test_two_rooms_one_door(two_rooms):
+    scene, occ, topo = two_rooms
+    assert len(topo.region_ids) == 2
+    assert len(topo.entrance_ids) == 1
+    e = topo.entrance_ids[0]
+    node = topo.graph.nodes[e]
+    assert node["entrance_kind"] == "door"
+    assert np.linalg.norm(node["position"] - DOOR_XY) < 0.3
+    assert 0.7 < node["width"] < 1.3
+    # edge lengths: anchor (near the room centre, 2 m from the door) to the door, geodesic
+    for rid in topo.region_ids:
+        edge = topo.graph.edges[rid, e]
+        assert edge["geodesic"]
+        straight = np.linalg.norm(topo.graph.nodes[rid]["anchor"] - node["position"])
+        assert straight - 0.1 <= edge["length"] <= straight * 1.1 + 0.1  # cell-centre geodesic
+        assert abs(edge["length"] - 2.0) < 0.35
+    # extents: each region covers its room
+    sc = score_house(topo, scene, occ.shape, occ.origin, occ.resolution)
+    assert sc["merged_n_matched_rooms"] == 2 and sc["merged_mean_iou"] > 0.8
+    assert sc["n_matched_doors"] == 1
+
+
+def test_graph_attributes(two_rooms):
+    _, _, topo = two_rooms
+    g = topo.graph
+    assert isinstance(g, nx.Graph)
+    for rid in topo.region_ids:
+        d = g.nodes[rid]
+        assert d["kind"] == "region"
+        for key in ("centroid", "anchor", "polygon", "bbox", "area", "room_type", "confidence"):
+            assert key in d
+        assert d["polygon"].shape[1] == 2 and len(d["polygon"]) >= 4
+        assert 9.0 < d["area"] < 14.0  # a 4 x 3 m room (+ half walls)
+        assert 0.0 <= d["confidence"] <= 1.0
+        assert topo.region_of(d["anchor"]) == rid
+    e = topo.entrance_ids[0]
+    assert set(g.nodes[e]["regions"]) == set(topo.region_ids)
+    assert all(g.edges[u, v]["length"] > 0 for u, v in g.edges)
+
+
+def test_queries(two_rooms):
+    _, _, topo = two_rooms
+    ra, rb = topo.region_of((1.0, 1.5)), topo.region_of((7.0, 1.5))
+    assert ra is not None and rb is not None and ra != rb
+    assert topo.region_of((50.0, 50.0)) is None
+    assert topo.entrances_between(ra, rb) == topo.entrance_ids
+    route = topo.shortest_route((1.0, 1.5), (7.0, 1.5))
+    assert [s.kind for s in route] == ["region", "entrance", "region"]
+    assert route[0].id == ra and route[-1].id == rb
+    assert np.linalg.norm(route[1].position - DOOR_XY) < 0.3
+    assert [s.id for s in topo.shortest_route((1.0, 1.0), (2.0, 2.0))] == [ra]
+    with pytest.raises(TopologyError):
+        topo.shortest_route((1.0, 1.5), (50.0, 50.0))
+    with pytest.raises(TopologyError):
+        topo.entrances_between(ra, "entrance_0")
+
+
+def test_json_round_trip(two_rooms, tmp_path):
+    _, _, topo = two_rooms
+    path = topo.to_json(tmp_path / "g.json")
+    back = TopoGraph.from_json(path)
+    assert sorted(back.graph.nodes) == sorted(topo.graph.nodes)
+    assert sorted(map(sorted, back.graph.edges)) == sorted(map(sorted, topo.graph.edges))
+    for n, d in topo.graph.nodes(data=True):
+        b = back.graph.nodes[n]
+        assert b["kind"] == d["kind"]
+        for key in ("centroid", "anchor", "polygon", "position"):
+            if key in d:
+                np.testing.assert_allclose(b[key], d[key])
+    for u, v, d in topo.graph.edges(data=True):
+        assert back.graph.edges[u, v]["length"] == pytest.approx(d["length"])
+    assert back.labels is None  # the polygons answer region_of after loading
+    assert back.region_of((1.0, 1.5)) == topo.region_of((1.0, 1.5))
+    assert [s.id for s in back.shortest_route((1.0, 1.5), (7.0, 1.5))] == \
+           [s.id for s in topo.shortest_route((1.0, 1.5), (7.0, 1.5))]
+    (tmp_path / "bad.json").write_text('{"format": "something else"}')
+    with pytest.raises(TopologyError, match="not a lognav topology"):
+        TopoGraph.from_json(tmp_path / "bad.json")
+
+
+def test_rotated_layout():
+    """Walls off the grid axes: the dominant direction is found and removed."""
+    angle = np.deg2rad(25.0)
+    scene = two_room_scene(angle)
+    occ = scan_occupancy(scene, n_poses=30, seed=1)
+    topo = build_topology(occ)
+    assert abs(np.rad2deg(topo.metadata["dominant_wall_angle_rad"]) % 90 - 25.0) < 1.5
+    assert len(topo.region_ids) == 2 and len(topo.entrance_ids) == 1
+    door = topo.graph.nodes[topo.entrance_ids[0]]["position"]
+    assert np.linalg.norm(door - _rot([DOOR_XY], angle)[0]) < 0.3
+
+
+# -- scoring --------------------------------------------------------------------------------------------
+def test_iou_matching_golden():
+    shape = (20, 20)
+    pred = [np.zeros(shape, bool), np.zeros(shape, bool)]
+    gt = [np.zeros(shape, bool), np.zeros(shape, bool)]
+    pred[0][0:10, 0:10] = True   # 100 cells
+    gt[0][0:10, 5:15] = True     # 100 cells, 50 shared -> IoU 1/3
+    pred[1][10:20, 0:20] = True  # 200 cells
+    gt[1][10:20, 0:10] = True    # 100 cells inside it -> IoU 1/2
+    iou = iou_matrix(pred, gt)
+    np.testing.assert_allclose(iou, [[1 / 3, 0.0], [0.0, 0.5]])
+    pairs = match_by_iou(iou)
+    assert pairs == [(1, 1)]  # 0.5 counts, 1/3 does not
+    assert precision_recall(len(pairs), 2, 2) == (0.5, 0.5)
+    assert match_by_iou(iou, threshold=0.3) == [(0, 0), (1, 1)]
+    assert precision_recall(0, 0, 3) == (1.0, 0.0)
+    assert match_by_iou(np.zeros((0, 3))) == []
+
+
+def test_door_matching_golden():
+    pred = [(0.0, 0.0), (1.0, 0.0), (5.0, 5.0)]
+    gt = [(0.1, 0.0), (0.9, 0.2), (3.0, 3.0)]
+    pairs = match_by_distance(pred, gt, 0.5)
+    assert sorted(pairs) == [(0, 0), (1, 1)]
+    assert precision_recall(len(pairs), 3, 3) == pytest.approx((2 / 3, 2 / 3))
+    # one-to-one: two predictions near one door give one match
+    assert len(match_by_distance([(0, 0), (0.1, 0)], [(0.05, 0)], 0.5)) == 1
+    assert match_by_distance([], gt) == []
+
+
+def test_openings_merge_and_door_filter():
+    rooms = [Room(r, t, [(x, 0), (x + 1, 0), (x + 1, 1), (x, 1)])
+             for r, t, x in (("k", "kitchen", 0), ("l", "living room", 1), ("b", "bedroom", 2))]
+    doors = [Door("o", (1, 0.5), 1, 0, ("k", "l"), kind="opening"),
+             Door("d", (2, 0.5), 1, 0, ("l", "b")),
+             Door("x", (0, 0.5), 1, 0, ("k", None)),
+             Door("kd", (1, 0.2), 0.5, 0, ("k", "l"))]  # a door inside the open-plan pair
+    scene = Scene("s", rooms, [], doors, [])
+    assert sorted(map(sorted, opening_groups(scene))) == [["b"], ["k", "l"]]
+    np.testing.assert_allclose(gt_doors(scene), [[2.0, 0.5]])
+
+
+# -- room types ------------------------------------------------------------------------------------------
+SQUARE = [(0, 0), (3.5, 0), (3.5, 3.5), (0, 3.5)]
+
+
+@pytest.mark.parametrize("cats, expected", [
+    (["toilet", "sink"], "bathroom"),
+    (["bed", "cabinet"], "bedroom"),
+    (["couch", "tv", "potted plant"], "living room"),
+    (["table", "chair", "chair", "chair"], "dining room"),
+    (["sink", "cabinet", "cabinet"], "kitchen"),
+    (["table", "chair", "shelf"], "office"),
+    (["table", "chair"], "office"),
+])
+def test_room_type_rules(cats, expected):
+    t, conf, scores = predict_room_type(cats, polygon=SQUARE)
+    assert t == expected
+    assert 0.0 < conf <= 1.0 and scores[expected] == max(scores.values())
+
+
+def test_room_type_shape_and_fallback():
+    corridor = [(0, 0), (8, 0), (8, 1.4), (0, 1.4)]
+    assert predict_room_type(["potted plant"], polygon=corridor)[0] == "hallway"
+    t, conf, _ = predict_room_type([], polygon=SQUARE)
+    assert t == "bedroom" and conf == pytest.approx(0.3)
+    assert predict_room_type([], polygon=[(0, 0), (6, 0), (6, 5), (0, 5)])[0] == "living room"
+    # low-confidence detections weigh less
+    assert predict_room_type(["bed", "toilet"], confidences=[0.2, 0.9], polygon=SQUARE)[0] == "bathroom"
+
+
+# -- a procedural house ----------------------------------------------------------------------------------
+def test_small_procedural_house():
+    from lognav.scenes.procedural import generate_house
+
+    scene = generate_house(TUNE_HOUSE_SEEDS[0] + 500, n_rooms=5)
+    occ = scan_occupancy(scene, n_poses=60, seed=0)
+    t0 = time.perf_counter()
+    topo = build_topology(occ)
+    assert time.perf_counter() - t0 < 10.0
+    sc = score_house(topo, scene, occ.shape, occ.origin, occ.resolution)
+    assert sc["merged_room_precision"] >= 0.75 and sc["merged_room_recall"] >= 0.75
+    assert sc["door_precision"] >= 0.75 and sc["door_recall"] >= 0.75
+    # every region is reachable from every other through the graph
+    regions = topo.region_ids
+    assert nx.is_connected(topo.graph.subgraph(regions + topo.entrance_ids))
+    # ORACLE room typing (ground-truth categories of observed objects): the rule table in isolation
+    topo.assign_room_types(oracle_objects(scene, occ))
+    typed = score_house(topo, scene, occ.shape, occ.origin, occ.resolution)
+    assert typed["merged_n_type_correct"] >= 0.6 * typed["merged_n_matched_rooms"]
+
+
+@pytest.mark.parametrize("door_lo", [0.0, 0.6])
+def test_door_flush_with_a_corner(door_lo):
+    """A 1.4 m doorway whose one jamb is the outer wall (no stub) still separates the two rooms."""
+    outer = [(0, 0), (8, 0), (8, 3), (0, 3)]
+    walls = [Wall(f"w{i}", outer[i], outer[(i + 1) % 4]) for i in range(4)]
+    walls.append(Wall("mid", (4, 0), (4, 3), holes=[(door_lo, door_lo + 1.4, 0.0, 2.1)]))
+    rooms = [Room("a", "bedroom", [(0, 0), (4, 0), (4, 3), (0, 3)]),
+             Room("b", "office", [(4, 0), (8, 0), (8, 3), (4, 3)])]
+    centre = (4.0, door_lo + 0.7)
+    scene = Scene("corner_door", rooms, walls, [Door("d", centre, 1.4, np.pi / 2, ("a", "b"), "mid")], [])
+    topo = build_topology(scan_occupancy(scene, n_poses=25, seed=2))
+    assert len(topo.region_ids) == 2 and len(topo.entrance_ids) == 1
+    assert np.linalg.norm(topo.graph.nodes[topo.entrance_ids[0]]["position"] - centre) < 0.3
