@@ -42,8 +42,9 @@ class MappingConfig:
     """Use every n-th recorded frame."""
     point_stride: int = 4
     """Back-project every n-th pixel row and column for the field's training points."""
-    min_mask_pixels: int = 150
-    """Masks smaller than this (at the recording resolution) are not cropped."""
+    min_mask_pixels: int = 300
+    """Masks smaller than this at 320 x 240 (scaled with the recording's pixel count) are not
+    cropped; the image tower was trained on crops of at least 300 pixels at that size."""
     crop_size: int = 64
     """Side of the crops fed to the image tower [px]."""
     max_crops_per_track: int = 24
@@ -112,6 +113,7 @@ def build_map(recording, encoder=None, config: MappingConfig | None = None, prog
     pts, depths, tracks_of_pts = [], [], []
     crops, track_points = {}, {}
     frame_ids = range(0, len(rec), cfg.frame_stride)
+    min_pixels = cfg.min_mask_pixels * rec.width * rec.height / (320 * 240)
     for i in tqdm(frame_ids, desc="frames", disable=not progress, leave=False):
         frame = rec.frame(i)
         occupancy.integrate(frame.depth, rec.intrinsics, frame.world_T_cam)
@@ -122,7 +124,7 @@ def build_map(recording, encoder=None, config: MappingConfig | None = None, prog
             continue
         ids, counts = np.unique(frame.masks[frame.masks > 0], return_counts=True)
         for t, n in zip(ids, counts):
-            if n < cfg.min_mask_pixels:
+            if n < min_pixels:
                 continue
             crop = crop_instance(frame.rgb, frame.masks == t, cfg.crop_size)
             if crop is not None:
