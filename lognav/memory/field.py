@@ -58,7 +58,12 @@ class FieldConfig:
     instance_dim: int = 0
     """Size of the instance head; 0 = no instance head."""
     lr: float = 1e-3
-    """Adam learning rate (Topo-Field: 1e-4 on a GPU for many more steps)."""
+    """Adam learning rate of the MLP and heads (Topo-Field: 1e-4 on a GPU for many more steps)."""
+    grid_lr: float = 1e-3
+    """Adam learning rate of the hash tables (Instant-NGP uses 1e-2 on a GPU; not yet better here)."""
+    balance: float = 0.0
+    """Batches draw points with probability ``count(target) ** -balance`` of their vision target
+    (0 = uniform); > 0 favours small objects seen in few pixels. Under evaluation, not yet better."""
     weight_decay: float = 0.003
     """Adam weight decay (Topo-Field's value), on the MLP only."""
     batch_size: int = 4096
@@ -175,8 +180,16 @@ def train_field(data: FieldTrainingData, config: FieldConfig | None = None, boun
     field = NeuralField(cfg, bounds)
     grid_params = list(field.encoding.parameters())
     other = [p for n, p in field.named_parameters() if not n.startswith("encoding.")]
-    optimiser = torch.optim.Adam([{"params": grid_params, "weight_decay": 0.0},
-                                  {"params": other, "weight_decay": cfg.weight_decay}], lr=cfg.lr, eps=1e-15)
+    optimiser = torch.optim.Adam([{"params": grid_params, "weight_decay": 0.0, "lr": cfg.grid_lr},
+                                  {"params": other, "weight_decay": cfg.weight_decay, "lr": cfg.lr}], eps=1e-15)
+    # sampling weights: rare targets (small objects) are drawn as often as common ones (walls)
+    vision_ids = data.target_ids.get("vision")
+    if vision_ids is not None and cfg.balance > 0:
+        counts = np.bincount(np.maximum(vision_ids, 0))
+        weight = counts[np.maximum(vision_ids, 0)].astype(float) ** -cfg.balance
+        cumulative = np.cumsum(weight / weight.sum())
+    else:
+        cumulative = None
     points = torch.as_tensor(data.points, dtype=torch.float32)
     img_weight = torch.as_tensor(np.exp(-cfg.image_weight_decay * data.depth), dtype=torch.float32)
     tables = {h: torch.as_tensor(t, dtype=torch.float32) for h, t in data.targets.items()}
@@ -185,7 +198,10 @@ def train_field(data: FieldTrainingData, config: FieldConfig | None = None, boun
     history, reason = [], "steps"
     bar = tqdm(range(cfg.steps), desc="field", disable=not progress, leave=False)
     for step in bar:
-        batch = torch.as_tensor(rng.integers(0, len(points), cfg.batch_size))
+        if cumulative is None:
+            batch = torch.as_tensor(rng.integers(0, len(points), cfg.batch_size))
+        else:
+            batch = torch.as_tensor(np.minimum(np.searchsorted(cumulative, rng.random(cfg.batch_size)), len(points) - 1))
         pred = field(points[batch])
         scale = field.log_scale.exp().clamp(max=cfg.temperature_max)
         losses = {}
@@ -202,7 +218,7 @@ def train_field(data: FieldTrainingData, config: FieldConfig | None = None, boun
         optimiser.step()
         if step % 50 == 0 or step == cfg.steps - 1:
             history.append({"step": step, **{k: round(float(v.detach()), 4) for k, v in losses.items()}})
-            bar.set_postfix(loss=f"{float(total):.3f}")
+            bar.set_postfix(loss=f"{float(total.detach()):.3f}")
         if time.perf_counter() - t0 > cfg.max_seconds:
             reason = "time"
             break
