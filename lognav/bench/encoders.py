@@ -18,6 +18,7 @@ provenance.
 from __future__ import annotations
 
 import time
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -51,7 +52,7 @@ def run(out_dir="paper_results/bench", encoder=None, n_houses: int = 30, workers
     workers : int
         Processes rendering crops.
     cache_dir : path, None or "default"
-        Crop cache (``.cache/encoders/crops`` by default; None: no cache).
+        Crop cache (``.cache/encoders/crops`` or ``$LOGNAV_CROP_CACHE`` by default; None: no cache).
     latency_repeats : int
         Repetitions of each latency measurement.
 
@@ -61,7 +62,7 @@ def run(out_dir="paper_results/bench", encoder=None, n_houses: int = 30, workers
         The figures written.
     """
     from ..encoders import load_encoder
-    from ..encoders.crops import CACHE_DIR, CropConfig, load_crops
+    from ..encoders.crops import CropConfig, load_crops
     from ..encoders.train import instance_scores, zero_shot_scores
 
     t_start = time.perf_counter()
@@ -69,9 +70,8 @@ def run(out_dir="paper_results/bench", encoder=None, n_houses: int = 30, workers
     seeds = list(EVAL_HOUSE_SEEDS[:max(n_houses, len(DEFAULT_EVAL_HOUSES))])
     assert all(split_of(s) == "eval" for s in seeds)
     cfg = CropConfig()
-    cache = CACHE_DIR if cache_dir == "default" else cache_dir
-    crops = load_crops(seeds, cfg, cache_dir=cache, workers=workers, desc="eval crops")
-    goals = load_crops(seeds, cfg, cache_dir=cache, workers=workers, desc="eval goal crops", kind="goal")
+    crops = load_crops(seeds, cfg, cache_dir=cache_dir, workers=workers, desc="eval crops")
+    goals = load_crops(seeds, cfg, cache_dir=cache_dir, workers=workers, desc="eval goal crops", kind="goal")
     t_render = time.perf_counter() - t_start
     zs = zero_shot_scores(enc, crops)
     inst = instance_scores(enc, crops, goals)
@@ -111,7 +111,7 @@ def run(out_dir="paper_results/bench", encoder=None, n_houses: int = 30, workers
     import torch
 
     payload["provenance"] = provenance(
-        config={"encoder": enc.name, "crops": cfg.__dict__, "torch_threads": torch.get_num_threads(),
+        config={"encoder": enc.name, "crops": asdict(cfg), "torch_threads": torch.get_num_threads(),
                 "weights_meta": getattr(enc, "meta", {}).get("seeds", {}),
                 "confusion_rows_truth": {"categories": list(OBJECT_CATEGORIES), "counts": zs["confusion"]}},
         seeds={"eval_houses": [seeds[0], seeds[-1]], "default_eval_houses": list(DEFAULT_EVAL_HOUSES)},

@@ -13,8 +13,8 @@ frame gives a crop, not only the aimed-at one, so one render yields several crop
 
 Captions follow Topo-Field's SBERT targets: ``"a {category}"`` and ``"a {category} in the {room}"``.
 
-Houses are rendered once per configuration and cached under ``.cache/encoders/crops/`` (one
-``.npz`` per house, written atomically); the cache key is a hash of the :class:`CropConfig`
+Houses are rendered once per configuration and cached under ``.cache/encoders/crops/`` (or
+``$LOGNAV_CROP_CACHE``; one ``.npz`` per house, written atomically); the cache key is a hash of the :class:`CropConfig`
 and :data:`CROP_VERSION`.
 """
 
@@ -35,7 +35,12 @@ CROP_VERSION = 1
 """Bump when the rendering or cropping rule changes; invalidates the crop cache."""
 
 CACHE_DIR = Path(__file__).resolve().parents[2] / ".cache" / "encoders" / "crops"
-"""Default cache folder (git-ignored)."""
+"""Default cache folder (git-ignored); the environment variable ``LOGNAV_CROP_CACHE`` overrides it."""
+
+
+def default_cache_dir() -> Path:
+    """``$LOGNAV_CROP_CACHE`` if set, else :data:`CACHE_DIR`."""
+    return Path(os.environ.get("LOGNAV_CROP_CACHE", CACHE_DIR))
 
 
 def caption(category: str, room_type: str | None = None) -> str:
@@ -420,7 +425,7 @@ def _cached_house(args) -> CropSet:
     return crops
 
 
-def load_crops(seeds, config: CropConfig | None = None, cache_dir=CACHE_DIR, workers: int = 1,
+def load_crops(seeds, config: CropConfig | None = None, cache_dir="default", workers: int = 1,
                progress: bool = True, desc: str = "rendering crops", kind: str = "house") -> CropSet:
     """Crops of many procedural houses, rendered once and cached.
 
@@ -429,8 +434,8 @@ def load_crops(seeds, config: CropConfig | None = None, cache_dir=CACHE_DIR, wor
     seeds : iterable of int
         House seeds.
     config : CropConfig
-    cache_dir : path or None
-        Per-house cache root; None renders without caching.
+    cache_dir : path, "default" or None
+        Per-house cache root (``"default"``: :func:`default_cache_dir`); None renders without caching.
     workers : int
         Processes rendering houses in parallel (results do not depend on it).
     progress : bool
@@ -450,6 +455,8 @@ def load_crops(seeds, config: CropConfig | None = None, cache_dir=CACHE_DIR, wor
         raise ValueError(f"kind must be 'house' or 'goal', got {kind!r}")
     cfg = config or CropConfig()
     seeds = [int(s) for s in seeds]
+    if isinstance(cache_dir, str) and cache_dir == "default":
+        cache_dir = default_cache_dir()
     jobs = [(s, cfg, None if cache_dir is None else str(cache_dir), kind) for s in seeds]
     if workers > 1:
         import multiprocessing as mp

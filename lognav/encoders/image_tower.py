@@ -54,8 +54,9 @@ def _torch():
 
 
 def build_tower(config: TowerConfig | None = None):
-    """An untrained :class:`ImageTower` (torch module)."""
-    return ImageTower(config or TowerConfig())
+    """An untrained image tower: a torch module mapping (n, 3, s, s) floats in [0, 1] to
+    ``(embed, instance)``, (n, 384) and (n, 128) unit rows."""
+    return _tower_class()(config or TowerConfig())
 
 
 def _conv(cin: int, cout: int, stride: int):
@@ -110,10 +111,6 @@ def _make_tower_class():
 def _tower_class():
     return _make_tower_class()
 
-
-def ImageTower(config: TowerConfig):  # noqa: N802 -- a factory standing in for the lazily built class
-    """The image tower module for ``config`` (torch is imported on first use)."""
-    return _tower_class()(config)
 
 
 def to_tensor(images: Sequence[np.ndarray], size: int):
@@ -190,8 +187,10 @@ def load_tower(path=DEFAULT_WEIGHTS):
     cfg = dict(blob["config"])
     cfg["channels"] = tuple(cfg["channels"])
     cfg["depth"] = tuple(cfg.get("depth", (2,) * len(cfg["channels"])))
-    model = ImageTower(TowerConfig(**cfg))
+    model = build_tower(TowerConfig(**cfg))
     model.load_state_dict(blob["state_dict"])
+    # the memory format training used: the same convolution kernels, the same numbers
+    model = model.to(memory_format=torch.channels_last)
     model.eval()
     return model, blob.get("meta", {})
 

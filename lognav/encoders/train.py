@@ -44,7 +44,7 @@ import numpy as np
 
 from ..categories import OBJECT_CATEGORIES, ROOM_TYPES
 from ..seeds import EVAL_HOUSE_SEEDS, TRAIN_HOUSE_SEEDS, TUNE_HOUSE_SEEDS, split_of
-from .crops import CACHE_DIR, CropConfig, CropSet, category_captions, load_crops, room_captions
+from .crops import CropConfig, CropSet, category_captions, load_crops, room_captions
 from .image_tower import DEFAULT_WEIGHTS, LitSbertEncoder, TowerConfig, build_tower, save_tower
 
 DEFAULT_LOG = DEFAULT_WEIGHTS.with_name("image_tower_log.json")
@@ -67,9 +67,9 @@ class TrainConfig:
     """How crops are rendered."""
     tower: TowerConfig = field(default_factory=TowerConfig)
     """Architecture."""
-    epochs: int = 24
+    epochs: int = 12
     """Passes over the training instances (two crops of each instance per pass)."""
-    instances_per_batch: int = 128
+    instances_per_batch: int = 64
     """Instances per batch; the batch holds two crops of each [crops = 2 x this]."""
     lr: float = 2e-3
     """Peak AdamW learning rate (linear warm-up over the first epoch, cosine decay to 0)."""
@@ -392,7 +392,7 @@ def weights_digest(model) -> str:
     return h.hexdigest()
 
 
-def train(config: TrainConfig | None = None, out=DEFAULT_WEIGHTS, log=DEFAULT_LOG, cache_dir=CACHE_DIR,
+def train(config: TrainConfig | None = None, out=DEFAULT_WEIGHTS, log=DEFAULT_LOG, cache_dir="default",
           progress: bool = True) -> dict:
     """Render the crops, train, select on TUNE houses, score on EVAL houses, write weights and log.
 
@@ -404,7 +404,7 @@ def train(config: TrainConfig | None = None, out=DEFAULT_WEIGHTS, log=DEFAULT_LO
     log : path
         JSON log (``data/image_tower_log.json``): config, seeds, data sizes, per-epoch losses,
         final TUNE and EVAL scores, durations, provenance.
-    cache_dir : path or None
+    cache_dir : path, "default" or None
         Crop cache (see :func:`lognav.encoders.crops.load_crops`).
     progress : bool
 
@@ -495,7 +495,7 @@ def main(argv=None) -> int:
     cfg = replace(defaults, train_houses=args.train_houses, tune_houses=args.tune_houses,
                   eval_houses=args.eval_houses, epochs=args.epochs, threads=args.threads,
                   workers=args.workers, seed=args.seed)
-    result = train(cfg, out=args.out, log=args.log, cache_dir=None if args.no_cache else CACHE_DIR)
+    result = train(cfg, out=args.out, log=args.log, cache_dir=None if args.no_cache else "default")
     ev = result["scores"]["eval"]
     print(json.dumps({"weights": args.out, "log": args.log,
                       "eval_zero_shot": ev["zero_shot"]["accuracy"],

@@ -181,7 +181,11 @@ def build_map(recording, encoder=None, config: MappingConfig | None = None, prog
         target_ids["instance"] = np.array([inst_index.get(t, -1) for t in track_ids], np.int64)
     data = FieldTrainingData(points, depth, targets, target_ids)
     durations["targets"] = time.perf_counter() - t1
-    field_net, field_log = train_field(data, cfg.field, progress=progress)
+    from dataclasses import replace
+
+    # the heads live in the encoder's space (384-d for Sentence-BERT, 512-d for CLIP ViT-B/32)
+    field_cfg = replace(cfg.field, embedding_dim=int(targets["semantic"].shape[1]))
+    field_net, field_log = train_field(data, field_cfg, progress=progress)
     durations["field"] = field_log["seconds"]
     query_points = _voxel_sample(points[points[:, 2] >= cfg.floor_height], cfg.query_voxel, cfg.max_query_points, rng)
     durations["total"] = time.perf_counter() - t0
