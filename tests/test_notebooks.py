@@ -25,6 +25,15 @@ NOTEBOOKS = {
             "00_scenes_meshcat.html": 1_000_000,
         },
     },
+    "01_scene_representation.ipynb": {
+        "parameters": {"n_rooms": 4, "width": 160, "height": 120, "field_seconds": 10.0},
+        "outputs": {
+            "01_exploration_occupancy.png": 15_000,
+            "01_topometric_graph.png": 15_000,
+            "01_query_heatmap.png": 15_000,
+            "01_field_semantic.html": 1_000_000,
+        },
+    },
 }
 
 ALL = sorted(p.name for p in (REPO / "notebooks").glob("*.ipynb"))
