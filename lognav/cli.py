@@ -40,6 +40,13 @@ def _bench(args) -> int:
             print("--frames applies to the render benchmark only", file=sys.stderr)
             return 2
         kwargs["n_frames"] = args.frames
+    if args.houses:
+        if args.name != "query":
+            print("--houses applies to the query benchmark only", file=sys.stderr)
+            return 2
+        from .seeds import DEFAULT_EVAL_HOUSES
+
+        kwargs["houses"] = DEFAULT_EVAL_HOUSES[: args.houses]
     figures = module.run(**kwargs)
     flat = {k: v for k, v in figures.items() if not isinstance(v, (dict, list))}
     width = max(len(k) for k in flat)
@@ -105,6 +112,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("name", help=f"one of: {', '.join(sorted(BENCHMARKS))}")
     p.add_argument("--out-dir", default="paper_results/bench")
     p.add_argument("--frames", type=int, default=None, help="frames per measurement (render)")
+    p.add_argument("--houses", type=int, default=None, help="use the first N default evaluation houses (query)")
     p.set_defaults(func=_bench)
 
     scene = sub.add_parser("scene", help="make or import scenes").add_subparsers(dest="scene_command", required=True)
