@@ -24,6 +24,7 @@ BENCHMARKS = {
     "mapping": "lognav.bench.mapping",
     "query": "lognav.bench.query",
     "encoders": "lognav.bench.encoders",
+    "exploration": "lognav.bench.exploration",
 }
 
 

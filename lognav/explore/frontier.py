@@ -38,7 +38,8 @@ straight pieces, and replanned on the grown map every ``replan_distance``. Both 
 360 deg turn in place and end each traversal by turning to face the frontier they drove to;
 frontier cells near it that are still there once looked at (faced, or after a 360 deg look for
 those out of that view) cannot be resolved from the free space (under or behind furniture) and
-are dropped. A move the ground truth blocks leaves a bumper mark that the planner avoids.
+are dropped. A move the ground truth blocks marks the cell the robot's centre could not enter
+(a bumper contact), which later plans avoid.
 
 Motion and frames
 -----------------
@@ -90,6 +91,8 @@ POLICIES = ("lognav", "nearest")
 STOP_REASONS = ("no_frontier", "budget")
 """Values of ``ExplorationResult.stop_reason``."""
 
+BAD_GOAL_RADIUS = 0.25
+"""Cells this close [m] to a failed approach are no longer chosen as goals."""
 FOOTPRINT_SLACK_CELLS = 1.5
 """The robot's own footprint, where planning may cross unseen floor, is its radius plus this [cells]."""
 
@@ -98,7 +101,10 @@ FOOTPRINT_SLACK_CELLS = 1.5
 class ExplorationConfig:
     """Exploration parameters; the defaults are the paper's where it gives them.
 
-    Named variants are ``dataclasses.replace(ExplorationConfig(), ...)``, e.g. ``policy="nearest"``.
+    The paper gives the policy (left frontier, camera to the right, reset forward after a
+    traversal), the 15 Hz frame rate and the 640 x 480 resolution; every other default is ours,
+    chosen on :data:`lognav.seeds.TUNE_HOUSE_SEEDS` (never on evaluation houses). Named variants
+    are ``dataclasses.replace(ExplorationConfig(), ...)``, e.g. ``policy="nearest"``.
     """
 
     policy: str = "lognav"
@@ -117,7 +123,7 @@ class ExplorationConfig:
     frame_rate_hz: float = 15.0
     """Frame rate of the stream [Hz] (the paper, after iPlanner)."""
     speed: float = 0.5
-    """Driving speed [m/s]; at 15 Hz one stream frame per 3.3 cm."""
+    """Driving speed [m/s] (ours; the paper gives none); at 15 Hz one stream frame per 3.3 cm."""
     turn_rate_deg: float = 90.0
     """Turn-in-place rate of the base and pan rate of the camera [deg/s]."""
     keyframe_distance: float = 0.25
@@ -143,13 +149,14 @@ class ExplorationConfig:
     initial_spin: bool = True
     """Turn 360 deg in place before the first decision, to see around the start."""
     arrival_spin: bool = True
-    """Turn 360 deg at a goal whose frontier is still there after facing it, before dropping it."""
+    """At a goal, turn 360 deg when frontier cells near it lay outside the view that faced the
+    target, so that they are looked at before being dropped (without it they are kept)."""
     min_frontier_cells: int = 10
     """Frontier clusters smaller than this are ignored [cells] (0.5 m of frontier at 5 cm)."""
     frontier_reach: float = 0.8
     """Fallback: a frontier whose target cannot be approached is approached at a traversable cell
-    at most this far from any of its cells through observed free space [m]; also the radius within
-    which frontier cells still seen after arriving and looking round are dropped."""
+    at most this far from any of its cells through observed free space [m]; also the radius round
+    the target and the robot within which frontier cells still seen after arriving are dropped."""
     approach_reach: float = 1.5
     """A frontier's target (its cell nearest the cluster centroid) is approached at a traversable cell
     at most this far from it through observed free space [m]."""
@@ -159,8 +166,13 @@ class ExplorationConfig:
     """Clearance kept beyond the agent radius when planning on the observed map [m]."""
     replan_distance: float = 1.0
     """Replan on the updated map after driving this far [m]."""
-    max_collisions_per_goal: int = 3
+    max_approaches: int = 3
+    """A frontier target still hidden after this many approaches from different cells is dropped."""
+    max_collisions_per_goal: int = 6
     """A goal whose paths were blocked this often is given up."""
+    backtrack_distance: float = 0.5
+    """From the second blocked move towards a goal on, the robot first backs out this far along
+    its own trajectory [m]."""
     max_path_length: float = 400.0
     """Budget: distance driven [m]."""
     max_frames: int = 5000
@@ -172,7 +184,7 @@ class ExplorationConfig:
         if self.policy not in POLICIES:
             raise ValueError(f"policy must be one of {POLICIES}, got {self.policy!r}")
         for name in ("frame_rate_hz", "speed", "turn_rate_deg", "width", "height", "frontier_reach",
-                     "replan_distance"):
+                     "approach_reach", "replan_distance", "max_approaches", "max_collisions_per_goal"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)!r}")
         for name in ("keyframe_distance", "keyframe_angle_deg", "plan_margin", "max_path_length"):
@@ -329,37 +341,39 @@ def _cells_of(occ: OccupancyMap, points: np.ndarray) -> np.ndarray:
     return mask
 
 
-def planning_mask(grid: np.ndarray, blocked_extra: np.ndarray, robot_cell, radius: float, agent_radius: float,
+def planning_mask(grid: np.ndarray, forbidden: np.ndarray, robot_cell, radius: float, agent_radius: float,
                   resolution: float) -> np.ndarray:
     """Cells the robot's centre may be planned through: observed free and ``radius`` clear.
 
     Parameters
     ----------
     grid : (rows, cols) int8, the observed occupancy (UNKNOWN, FREE, OCCUPIED)
-    blocked_extra : (rows, cols) bool, cells also blocked (bumper contacts)
+    forbidden : (rows, cols) bool, cells the robot's centre cannot reach (bumper contacts: the
+        robot was stopped on its way into them)
     robot_cell : (int, int), the robot's ``(row, col)``
-    radius : float [m], clearance required from unknown, occupied and bumped cells
-    agent_radius : float [m], clearance required from occupied and bumped cells in the footprint
+    radius : float [m], clearance required from unknown and occupied cells
+    agent_radius : float [m], clearance required from occupied cells in the footprint
     resolution : float [m]
 
     Returns
     -------
     (rows, cols) bool
         Unknown counts as blocked, except in the robot's own footprint (a disk of ``agent_radius``
-        plus :data:`FOOTPRINT_SLACK_CELLS` round it), where only ``agent_radius`` clearance from occupied and bumped cells is
-        asked: the robot can always leave a spot whose floor it has not seen (the floor under and
-        right in front of the camera is out of its view).
+        plus :data:`FOOTPRINT_SLACK_CELLS` round it), where only ``agent_radius`` clearance from
+        occupied cells is asked: the robot can always leave a spot whose floor it has not seen
+        (the floor under and right in front of the camera is out of its view).
     """
-    hard = (grid == OCCUPIED) | blocked_extra
-    ok = ndimage.distance_transform_edt(~(hard | (grid == UNKNOWN))) * resolution > radius
+    occupied = grid == OCCUPIED
+    ok = ndimage.distance_transform_edt(~(occupied | (grid == UNKNOWN))) * resolution > radius
     footprint = _stamp(ok, robot_cell, _disk(agent_radius / resolution + FOOTPRINT_SLACK_CELLS))
     if footprint.any():
         r0, c0 = np.nonzero(footprint)
         win = (slice(max(r0.min() - 20, 0), r0.max() + 21), slice(max(c0.min() - 20, 0), c0.max() + 21))
-        clear = ndimage.distance_transform_edt(~hard[win]) * resolution > agent_radius
+        clear = ndimage.distance_transform_edt(~occupied[win]) * resolution > agent_radius
         footprint[win] &= clear
-    footprint[robot_cell] = True  # the robot stands there (collision-checked by the ground truth)
-    return ok | footprint
+    ok = (ok | footprint) & ~forbidden
+    ok[robot_cell] = True  # the robot stands there (collision-checked by the ground truth)
+    return ok
 
 
 def frontier_mask(grid: np.ndarray, dead: np.ndarray, min_cells: int) -> tuple[np.ndarray, int]:
@@ -465,10 +479,12 @@ class _Goal:
 
 
 class _Explorer:
-    def __init__(self, scene, cfg: ExplorationConfig, truth: _GroundTruth, writer, pbar):
+    """The exploring robot's state. It touches ground truth only through ``robot`` (collision-checked
+    motion: ``follow``, ``pose``, its odometry ``path``); it plans on ``occ``, its own map."""
+
+    def __init__(self, scene, cfg: ExplorationConfig, robot: Robot, writer, pbar):
         self.cfg = cfg
-        self.truth = truth
-        self.robot = truth.robot
+        self.robot = robot
         self.camera = Camera(scene, cfg.camera_config)
         self.occ = OccupancyMap(cfg.occupancy_config)
         self.writer = writer
@@ -480,7 +496,9 @@ class _Explorer:
         self.path_length = 0.0
         self.last_key = None  # (xy, yaw) of the last keyframe's camera
         self.dead = np.zeros((0, 2))  # world points of frontier cells given up on
-        self.bumped = np.zeros((0, 2))  # world points where the bumper hit
+        self.bumped = np.zeros((0, 2))  # world points the robot's centre was stopped from entering
+        self.bad_goals = np.zeros((0, 2))  # goal cells from which a frontier target stayed hidden
+        self.failed_targets = np.zeros((0, 2))  # those targets, one row per failed approach
         self.decisions: list[Decision] = []
         self.poses: list[np.ndarray] = []  # world_T_cam of every keyframe
         self.dt = 1.0 / cfg.frame_rate_hz
@@ -490,7 +508,6 @@ class _Explorer:
         self.plan_radius = self.occ.config.agent_radius + cfg.plan_margin
         self.reach_cells = int(round(cfg.frontier_reach / res))
         self.approach_cells = int(round(cfg.approach_reach / res))
-        self.bump_disk = 0.05
 
     # -- frames -------------------------------------------------------------------------------
     def _camera_yaw(self) -> float:
@@ -579,8 +596,8 @@ class _Explorer:
                 driven += moved
                 self._tick()
                 if not ok:
-                    # bumper: remember the contact point just ahead so the planner avoids it
-                    ahead = self.robot.pose.xy + delta / dist * (self.occ.config.agent_radius + 0.05)
+                    # bumper: the centre could not go on; forbid the cell it was moving into
+                    ahead = self.robot.pose.xy + delta / dist * self.occ.resolution
                     self.bumped = np.vstack([self.bumped, ahead])
                     return "blocked"
                 if self.path_length >= self.cfg.max_path_length:
@@ -589,12 +606,32 @@ class _Explorer:
                     return "replan"
         return "arrived"
 
+    def _backtrack(self, distance: float) -> None:
+        """Drive back along the robot's own trajectory for ``distance`` metres.
+
+        The way it came is known to be passable (odometry, no ground truth), so this is how a
+        robot that squeezed into a spot its map shows roomier than it is gets out again.
+        """
+        path = self.robot.path
+        back, run = [path[-1]], 0.0
+        for p in reversed(path[:-1]):
+            run += float(np.linalg.norm(p - back[-1]))
+            back.append(p)
+            if run >= distance:
+                break
+        if len(back) > 1:
+            self._drive(np.asarray(back), np.inf)
+
     # -- decisions ----------------------------------------------------------------------------
     def _robot_cell(self) -> tuple:
         return tuple(self.occ.to_cells(self.robot.pose.xy[None])[0])
 
-    def _goals(self):
+    def _goals(self, tight: bool = False):
         """Candidate goals, one per reachable frontier cluster, and the cluster labels.
+
+        Paths keep ``agent radius + plan_margin`` from occupied and unknown cells, or with
+        ``tight`` only the agent radius (the fallback when nothing is reachable otherwise: a robot
+        started in a tight spot must squeeze out).
 
         A cluster is approached at its *target*, the cluster cell nearest its centroid (Yamauchi
         1997 drives to the frontier's centroid: the nearest end of a long frontier, e.g. the shadow
@@ -609,18 +646,21 @@ class _Explorer:
         grid = occ.grid
         res = occ.resolution
         dead = _cells_of(occ, self.dead)
-        bumped = ndimage.binary_dilation(_cells_of(occ, self.bumped), structure=_disk(self.bump_disk / res))
+        bumped = _cells_of(occ, self.bumped)
         labels, n = frontier_mask(grid, dead, cfg.min_frontier_cells)
         self._near = np.zeros(grid.shape, int)
         if n == 0:
             return [], labels
         free = grid == FREE
         robot_cell = self._robot_cell()
-        plan_ok = planning_mask(grid, bumped, robot_cell, self.plan_radius, self.occ.config.agent_radius, res)
+        radius = self.occ.config.agent_radius if tight else self.plan_radius
+        plan_ok = planning_mask(grid, bumped, robot_cell, radius, self.occ.config.agent_radius, res)
         self._plan_ok = plan_ok
         mcp = MCP_Geometric(np.where(plan_ok, 1.0, np.inf))
         cost, _ = mcp.find_costs([robot_cell])
         reachable = plan_ok & np.isfinite(cost)
+        if len(self.bad_goals):
+            reachable &= ~ndimage.binary_dilation(_cells_of(occ, self.bad_goals), structure=_disk(BAD_GOAL_RADIUS / res))
         # targets: per cluster the cell nearest the centroid
         cells = np.argwhere(labels > 0)
         lab = labels[cells[:, 0], cells[:, 1]]
@@ -651,6 +691,10 @@ class _Explorer:
                 goals[int(c_lab[i])] = _Goal(cell, float(cost[cell] * res), np.asarray(mcp.traceback(cell)),
                                              int(c_lab[i]), target_xy[int(c_lab[i])])
         return [goals[k] for k in sorted(goals)], labels
+
+    def _goals_or_tight(self):
+        goals, labels = self._goals()
+        return (goals, labels) if goals else self._goals(tight=True)
 
     def _policy_cost(self, goal: _Goal) -> float:
         """The policy's cost of ``goal`` [m]: travel, plus for ``"lognav"`` the left-turn preference."""
@@ -699,21 +743,29 @@ class _Explorer:
             self.pan_target = 0.0
             self._settle_pan()
 
-    def _in_view(self, cells: np.ndarray) -> np.ndarray:
-        """(n,) bool: which ``cells`` lie in the current camera's horizontal field of view and range."""
+    def _visible(self, cells: np.ndarray, in_fov: bool) -> np.ndarray:
+        """(n,) bool: which ``cells`` the robot sees: within ``max_depth`` over observed free cells,
+        and with ``in_fov`` also inside the current camera's horizontal field of view."""
         d = self.occ.to_world(cells) - self.robot.pose.xy
-        bearing = np.arctan2(d[:, 1], d[:, 0]) - self._camera_yaw()
-        bearing = (bearing + np.pi) % (2 * np.pi) - np.pi
-        return (np.abs(bearing) <= np.deg2rad(self.cfg.hfov_deg) / 2) & (np.hypot(d[:, 0], d[:, 1]) <= self.cfg.max_depth)
+        ok = np.hypot(d[:, 0], d[:, 1]) <= self.cfg.max_depth
+        if in_fov:
+            bearing = (np.arctan2(d[:, 1], d[:, 0]) - self._camera_yaw() + np.pi) % (2 * np.pi) - np.pi
+            ok &= np.abs(bearing) <= np.deg2rad(self.cfg.hfov_deg) / 2
+        free = self.occ.grid == FREE
+        here = self._robot_cell()
+        free[here] = True
+        return np.array([bool(k) and _line_clear(free, here, c) for k, c in zip(ok, cells)], bool)
 
     def _arrive(self, goal: _Goal) -> None:
         """At a goal: camera forward, face the frontier target; drop what looking leaves unresolved.
 
-        Frontier cells within ``frontier_reach`` of the target or of the robot that are still there
-        after the robot looked at them (faced the target, or, for those outside that view, turned
-        360 deg when ``arrival_spin``) cannot be resolved from the free space (the unknown behind
-        them is under or behind furniture) and are dropped. The target itself is always looked at,
-        so no goal is chosen twice for nothing.
+        Frontier cells within ``frontier_reach`` of the target or of the robot that the robot sees
+        (in line of sight over observed free cells, in the view it faced the target with or, when
+        ``arrival_spin``, after a 360 deg look) and that stay frontier cannot be resolved from the
+        free space (the unknown next to them is under or behind furniture): they are dropped. Cells
+        it could not see are kept, but the goal cell is marked as a failed approach (excluded
+        from later goals), and a target failed ``max_approaches`` times is dropped, so no goal is
+        chosen twice for nothing.
         """
         self._end_traversal()
         d = goal.target_xy - self.robot.pose.xy
@@ -729,13 +781,21 @@ class _Explorer:
         left = near()
         if len(left) == 0:
             return
-        seen = self._in_view(left)
+        seen = self._visible(left, in_fov=True)
         if not seen.all() and self.cfg.arrival_spin:
             self._spin()
             left = near()
-            seen = np.ones(len(left), bool)
+            seen = self._visible(left, in_fov=False)
         if seen.any():
             self.dead = np.vstack([self.dead, self.occ.to_world(left[seen])])
+        if len(self._frontier_near(goal.target_xy, 2)) == 0:
+            return  # the target is resolved or dropped
+        # the target is still there, hidden from here: try it from elsewhere, a few times at most
+        self.bad_goals = np.vstack([self.bad_goals, self.occ.to_world(goal.cell)])
+        self.failed_targets = np.vstack([self.failed_targets, goal.target_xy])
+        tries = np.linalg.norm(self.failed_targets - goal.target_xy, axis=1) <= 0.5
+        if tries.sum() >= self.cfg.max_approaches:
+            self.dead = np.vstack([self.dead, self.occ.to_world(self._frontier_near(goal.target_xy, steps))])
 
     def _keep_goal(self, goals, goal_xy) -> _Goal | None:
         """The traversal's goal with a fresh path, while it still lies next to a reachable frontier."""
@@ -767,14 +827,14 @@ class _Explorer:
             goal_xy = None  # the current traversal's goal (world), None between traversals
             blocked = 0
             while True:
-                goals, labels = self._goals()
+                goals, labels = self._goals_or_tight()
                 chosen = self._keep_goal(goals, goal_xy) if goal_xy is not None else None
                 kind = "replan"
                 if chosen is None:
                     if goal_xy is not None:  # the frontier driven to got explored on the way
                         self._end_traversal()
                         goal_xy = None
-                        goals, labels = self._goals()
+                        goals, labels = self._goals_or_tight()
                     if not goals:
                         return "no_frontier", None
                     costs = [self._policy_cost(g) for g in goals]
@@ -788,6 +848,8 @@ class _Explorer:
                 status = self._drive(waypoints, cfg.replan_distance)
                 if status == "blocked":
                     blocked += 1
+                    if blocked >= 2:  # squeezed in: back out along the way it came, then replan
+                        self._backtrack(cfg.backtrack_distance)
                     if blocked >= cfg.max_collisions_per_goal:  # give the cluster up
                         self.dead = np.vstack([self.dead, self.occ.to_world(np.argwhere(labels == chosen.label))])
                         self._end_traversal()
@@ -855,7 +917,7 @@ def explore(scene: Scene, config: ExplorationConfig | None = None, recording_dir
         writer = RecordingWriter(recording_dir, cam_cfg.intrinsics, cfg.width, cfg.height,
                                  (cfg.min_depth, cfg.max_depth), scene=scene.name)
     with tqdm(desc=f"explore {scene.name} ({cfg.policy})", unit="frame", disable=not progress, leave=False) as pbar:
-        explorer = _Explorer(scene, cfg, truth, writer, pbar)
+        explorer = _Explorer(scene, cfg, truth.robot, writer, pbar)
         stop_reason, budget = explorer.run()
     result = ExplorationResult(
         path=np.asarray(explorer.robot.path, float).reshape(-1, 2), path_length=explorer.path_length,
