@@ -287,13 +287,18 @@ ROOM_TYPE_MAP: dict[str, str] = {
 def procthor_dir() -> Path:
     """Folder of the shipped ProcTHOR houses.
 
-    ``$LOGNAV_PROCTHOR_DIR`` if set, else ``<repo root>/../shared/data/procthor``. Nothing is copied
-    into the repository.
+    ``$LOGNAV_PROCTHOR_DIR`` if set, else ``<repo root>/data/procthor`` (the ten houses copied
+    byte for byte from the peer's ``shared/data/procthor``, with their Apache-2.0 licence and
+    source note), else ``<repo root>/../shared/data/procthor``.
     """
     env = os.environ.get("LOGNAV_PROCTHOR_DIR")
     if env:
         return Path(env).expanduser()
-    return Path(__file__).resolve().parents[2].parent / "shared" / "data" / "procthor"
+    root = Path(__file__).resolve().parents[2]
+    shipped = root / "data" / "procthor"
+    if (shipped / "house_0.json").exists():
+        return shipped
+    return root.parent / "shared" / "data" / "procthor"
 
 
 def procthor_houses() -> list[Path]:
