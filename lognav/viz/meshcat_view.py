@@ -225,9 +225,12 @@ class SceneViewer:
         relative to that origin.
         """
         (x0, y0), (x1, y1) = scene.bounds()
+        self._look_at_box(x0, y0, x1, y1, elevation_deg)
+        return self
+
+    def _look_at_box(self, x0, y0, x1, y1, elevation_deg: float) -> None:
         center = np.array([(x0 + x1) / 2, (y0 + y1) / 2, 0.0])
-        extent = max(x1 - x0, y1 - y0, 2.0)
-        dist = 1.05 * extent
+        dist = 1.05 * max(x1 - x0, y1 - y0, 2.0)
         e = np.deg2rad(elevation_deg)
         self.world_T_root = np.eye(4)
         self.world_T_root[:3, 3] = -center
@@ -236,7 +239,6 @@ class SceneViewer:
         offset = np.array([0.0, -dist * np.cos(e), dist * np.sin(e)])
         self.vis["/Cameras/default/rotated/<object>"].set_property(
             "position", [float(offset[0]), float(offset[2]), float(-offset[1])])
-        return self
 
     def draw_path(self, points, name: str = "path", color=(0.1, 0.3, 0.9), height: float = 0.05) -> "SceneViewer":
         """Draw a polyline under ``lognav/paths/<name>``.
@@ -294,15 +296,7 @@ class SceneViewer:
         """Centre the view on a point cloud, as :meth:`look_at_scene` does on a house."""
         p = np.asarray(points, float)
         (x0, y0), (x1, y1) = p[:, :2].min(0), p[:, :2].max(0)
-        center = np.array([(x0 + x1) / 2, (y0 + y1) / 2, 0.0])
-        dist = 1.05 * max(x1 - x0, y1 - y0, 2.0)
-        e = np.deg2rad(elevation_deg)
-        self.world_T_root = np.eye(4)
-        self.world_T_root[:3, 3] = -center
-        self.root.set_transform(self.world_T_root)
-        offset = np.array([0.0, -dist * np.cos(e), dist * np.sin(e)])
-        self.vis["/Cameras/default/rotated/<object>"].set_property(
-            "position", [float(offset[0]), float(offset[2]), float(-offset[1])])
+        self._look_at_box(x0, y0, x1, y1, elevation_deg)
         self.vis["/Grid"].set_property("visible", False)
         return self
 
