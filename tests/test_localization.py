@@ -1,0 +1,33 @@
+import numpy as np
+import pytest
+
+from lognav.eval.localization import ABSENT_CONCEPTS, distance_to_instances, goal_sets, localization_rate
+from lognav.scenes.model import SceneObject
+
+from conftest import box_room_scene
+
+
+def test_distance_to_the_nearest_footprint():
+    a = SceneObject(1, "chair", "r", [2.0, 2.0, 0.0], 0.0, [0.5, 0.5, 0.9])
+    b = SceneObject(2, "chair", "r", [5.0, 2.0, 0.0], 0.0, [0.5, 0.5, 0.9])
+    scene = box_room_scene(6.0, 4.0, [a, b])
+    assert distance_to_instances([3.25, 2.0, 0.5], scene, [1]) == pytest.approx(1.0)
+    assert distance_to_instances([3.25, 2.0], scene, [1, 2]) == pytest.approx(1.0)
+    assert distance_to_instances([2.1, 2.1], scene, [1]) == 0.0
+
+
+def test_rate_golden_and_bad_input():
+    assert localization_rate([0.0, 1.0, 1.01, 3.0]) == pytest.approx(0.5)
+    with pytest.raises(ValueError, match="no goals"):
+        localization_rate([])
+
+
+def test_goal_sets_of_a_house(small_house, small_grid):
+    goals = goal_sets(small_house, small_grid, seed=0, image_size=(120, 160))
+    cats = {t for t, _ in goals["objectnav"]}
+    assert cats == {o.category for o in small_house.objects} & {"chair", "couch", "potted plant", "bed", "toilet", "tv"}
+    for text, ids in goals["instancenav_text"]:
+        assert text.startswith("the ") and len(ids) == 1
+    for crop, ids in goals["instancenav_image"]:
+        assert crop.shape == (64, 64, 3) and crop.dtype == np.uint8
+    assert all(c.startswith("a ") for c in ABSENT_CONCEPTS)
