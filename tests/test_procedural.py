@@ -94,3 +94,9 @@ def test_same_seed_same_house_and_colours_not_tied_to_category():
             k = int(np.argmin(np.linalg.norm(PALETTE - o.color / max(o.color.max(), 1e-6) * PALETTE.max(1).max(), axis=1)))
             seen.setdefault(k, set()).add(o.category)
     assert sum(len(cats) >= 3 for cats in seen.values()) >= 5
+
+
+def test_larger_houses_than_the_default_range_still_generate():
+    scene = generate_house(10_022, n_rooms=16)
+    assert len(scene.rooms) == 16
+    assert unreachable_rooms(scene, NavGrid(scene)) == []

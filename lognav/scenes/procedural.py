@@ -135,7 +135,9 @@ def _assign_types(rects, has_hall: bool, rng) -> list[str]:
     rooms = list(range(1 if has_hall else 0, len(rects)))
     # the largest room becomes the living room, the smallest ones bathrooms
     areas = {i: (rects[i][2] - rects[i][0]) * (rects[i][3] - rects[i][1]) for i in rooms}
-    wanted = list(ROOM_TYPE_ORDER[: len(rooms)])
+    # beyond the listed order (more than 15 rooms), keep adding bedrooms, offices and bathrooms
+    extra = ("bedroom", "office", "bathroom")
+    wanted = [ROOM_TYPE_ORDER[i] if i < len(ROOM_TYPE_ORDER) else extra[i % 3] for i in range(len(rooms))]
     by_area = sorted(rooms, key=lambda i: -areas[i])
     assignment = {}
     n_bath = wanted.count("bathroom")
