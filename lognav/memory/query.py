@@ -78,10 +78,18 @@ class GoalQuery:
         self.points = np.asarray(bundle.points, np.float32)
         self.embeddings = bundle.field.embed(self.points)
         self._tree = cKDTree(self.points)
-        self._neighbours = self._tree.query_ball_point(self.points, self.config.smooth_radius)
+        # neighbour averaging as one sparse matrix (built once, applied per query)
+        pairs = self._tree.query_pairs(self.config.smooth_radius, output_type="ndarray")
+        n = len(self.points)
+        from scipy.sparse import coo_matrix
+
+        rows = np.concatenate([pairs[:, 0], pairs[:, 1], np.arange(n)])
+        cols = np.concatenate([pairs[:, 1], pairs[:, 0], np.arange(n)])
+        adjacency = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n)).tocsr()
+        self._smoother = adjacency.multiply(1.0 / np.asarray(adjacency.sum(1))).tocsr()
 
     def _smooth(self, raw: np.ndarray) -> np.ndarray:
-        return np.array([raw[n].mean() for n in self._neighbours])
+        return self._smoother @ raw
 
     def _score(self, vectors: dict, weights) -> np.ndarray:
         total, norm = np.zeros(len(self.points)), 0.0
