@@ -41,19 +41,26 @@ def _bench(args) -> int:
             print("--frames applies to the render benchmark only", file=sys.stderr)
             return 2
         kwargs["n_frames"] = args.frames
+    if args.split:
+        if args.name != "query":
+            print("--split applies to the query benchmark only", file=sys.stderr)
+            return 2
+        kwargs["split"] = args.split
     if args.houses:
         if args.name != "query":
             print("--houses applies to the query benchmark only", file=sys.stderr)
             return 2
+        from .bench.query import TUNE_HOUSES
         from .seeds import DEFAULT_EVAL_HOUSES
 
-        kwargs["houses"] = DEFAULT_EVAL_HOUSES[: args.houses]
+        kwargs["houses"] = list(TUNE_HOUSES if args.split == "tune" else DEFAULT_EVAL_HOUSES)[: args.houses]
     figures = module.run(**kwargs)
     flat = {k: v for k, v in figures.items() if not isinstance(v, (dict, list))}
     width = max(len(k) for k in flat)
     for key, value in flat.items():
         print(f"{key:<{width}}  {value}")
-    print(f"-> {Path(args.out_dir) / (args.name + '.json')}")
+    name = args.name + ("_tune" if getattr(args, "split", None) == "tune" else "")
+    print(f"-> {Path(args.out_dir) / (name + '.json')}")
     return 0
 
 
@@ -113,7 +120,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("name", help=f"one of: {', '.join(sorted(BENCHMARKS))}")
     p.add_argument("--out-dir", default="paper_results/bench")
     p.add_argument("--frames", type=int, default=None, help="frames per measurement (render)")
-    p.add_argument("--houses", type=int, default=None, help="use the first N default evaluation houses (query)")
+    p.add_argument("--houses", type=int, default=None, help="use the first N houses of the split (query)")
+    p.add_argument("--split", choices=["eval", "tune"], default=None,
+                   help="query: evaluation houses (query.json) or tuning houses, which choose the not-found threshold (query_tune.json)")
     p.set_defaults(func=_bench)
 
     scene = sub.add_parser("scene", help="make or import scenes").add_subparsers(dest="scene_command", required=True)

@@ -15,7 +15,7 @@ from .provenance import REPO_ROOT, provenance, write_json
 KERNEL = "lognav"
 QUICK_PARAMETERS = {
     "00_scenes": {"width": 160, "height": 120},
-    "01_scene_representation": {"n_rooms": 4, "width": 160, "height": 120, "field_seconds": 10.0},
+    "01_scene_representation": {"n_rooms": 4, "width": 160, "height": 120, "field_steps": 40},
 }
 """Small parameters per notebook for ``--quick`` runs (the tests use the same)."""
 

@@ -31,3 +31,14 @@ def test_goal_sets_of_a_house(small_house, small_grid):
     for crop, ids in goals["instancenav_image"]:
         assert crop.shape == (64, 64, 3) and crop.dtype == np.uint8
     assert all(c.startswith("a ") for c in ABSENT_CONCEPTS)
+
+
+def test_choose_threshold_golden_and_bad_input():
+    from lognav.eval.localization import choose_threshold
+
+    t, acc = choose_threshold([0.1, 0.2, 0.3], [-0.3, -0.2])
+    assert -0.2 < t <= 0.1 and acc == 1.0
+    t, acc = choose_threshold([0.0, 0.5], [0.1, -0.5])  # overlap: best is 3 of 4 right
+    assert acc == 0.75 and t == pytest.approx(-0.25)
+    with pytest.raises(ValueError, match="at least one"):
+        choose_threshold([], [0.1])

@@ -26,7 +26,7 @@ NOTEBOOKS = {
         },
     },
     "01_scene_representation.ipynb": {
-        "parameters": {"n_rooms": 4, "width": 160, "height": 120, "field_seconds": 10.0},
+        "parameters": {"n_rooms": 4, "width": 160, "height": 120, "field_steps": 40},
         "outputs": {
             "01_exploration_occupancy.png": 15_000,
             "01_topometric_graph.png": 15_000,

@@ -6,6 +6,11 @@ house is explored and mapped (cached by content), then every ObjectNav category,
 correct within 1.0 m of a correct instance (:mod:`lognav.eval.localization`). Absent concepts
 must come back "not found". Latency is per query over P* resampled to 100k points.
 Figures go to ``paper_results/bench/query.json``.
+
+``split="tune"`` runs the same on tuning houses (:data:`lognav.seeds.TUNE_HOUSE_SEEDS`) and writes
+``query_tune.json`` with the threshold of the not-found rule (``QueryConfig.min_margin``) that
+separates correctly localised text goals from absent concepts best
+(:func:`lognav.eval.localization.choose_threshold`); the package default is that value.
 """
 
 from __future__ import annotations
@@ -19,9 +24,29 @@ from ..provenance import provenance, write_json
 from ..seeds import DEFAULT_EVAL_HOUSES
 
 
-def run(out_dir="paper_results/bench", houses=DEFAULT_EVAL_HOUSES, width: int = 320, height: int = 240,
-        n_latency_points: int = 100_000, progress: bool = True, cache_dir=None) -> dict:
-    """Measure and write the query benchmark; returns the figures."""
+TUNE_HOUSES = tuple(range(9000, 9006))
+"""Tuning houses of ``split="tune"`` (from :data:`lognav.seeds.TUNE_HOUSE_SEEDS`)."""
+
+
+def run(out_dir="paper_results/bench", houses=None, width: int = 320, height: int = 240,
+        n_latency_points: int = 100_000, progress: bool = True, cache_dir=None, split: str = "eval",
+        mapping=None) -> dict:
+    """Measure and write the query benchmark; returns the figures.
+
+    Parameters
+    ----------
+    out_dir : path
+    houses : sequence of int, optional
+        Procedural house seeds (default: the split's houses).
+    width, height : int [px]
+        Recording size.
+    n_latency_points : int
+        Size of P* for the latency figures.
+    split : {"eval", "tune"}
+        ``tune`` also chooses the not-found threshold and writes ``query_tune.json``.
+    mapping : MappingConfig, optional
+    """
+    from tqdm import tqdm
     from copy import copy
 
     from ..encoders import load_encoder
@@ -32,15 +57,26 @@ def run(out_dir="paper_results/bench", houses=DEFAULT_EVAL_HOUSES, width: int = 
     from ..scenes.procedural import generate_house
     from ..sim.navigability import NavGrid
 
+    if split not in ("eval", "tune"):
+        raise ValueError(f"split must be 'eval' or 'tune', got {split!r}")
+    from ..seeds import TUNE_HOUSE_SEEDS
+
+    houses = list(houses if houses is not None else (DEFAULT_EVAL_HOUSES if split == "eval" else TUNE_HOUSES))
+    if split == "tune" and not all(h in TUNE_HOUSE_SEEDS for h in houses):
+        raise ValueError(f"split='tune' takes tuning houses only ({TUNE_HOUSE_SEEDS}), got {houses}")
     t_start = time.perf_counter()
     encoder = load_encoder()
     per_task: dict = {}
     details = {}
     latencies = {"text": [], "image": [], "point": []}
-    for seed in houses:
+    field_logs = {}
+    for seed in tqdm(houses, desc=f"query bench ({split})", disable=not progress):
         scene = generate_house(seed)
-        mapped = map_scene(scene, ExplorationConfig(width=width, height=height), encoder=encoder, seed=0,
+        mapped = map_scene(scene, ExplorationConfig(width=width, height=height), mapping, encoder=encoder, seed=0,
                            cache_dir=cache_dir, progress=progress)
+        log = mapped["bundle"].metadata.get("field_log", {})
+        field_logs[scene.name] = {"steps": log.get("steps"), "seconds": log.get("seconds"),
+                                  "stopped_by": log.get("stopped_by"), "area_m2": round(float(scene.floor_area), 1)}
         query = GoalQuery(mapped["bundle"], encoder)
         grid = NavGrid(scene)
         result = evaluate_localization(scene, query, grid, seed=seed)
@@ -66,11 +102,33 @@ def run(out_dir="paper_results/bench", houses=DEFAULT_EVAL_HOUSES, width: int = 
     figures.update({f"{task}_goals": len(v) for task, v in per_task.items()})
     figures["absent_not_found_rate"] = float(np.mean(per_task["absent"]))
     figures.update({f"query_{k}_latency_100k_ms": 1000 * float(np.median(v)) for k, v in latencies.items()})
+    text_records = [r for d in details.values() for task in ("objectnav", "instancenav_text")
+                    for r in d["records"][task]]
+    absent_records = [r for d in details.values() for r in d["records"]["absent"]]
+    figures["text_correct_but_not_found_rate"] = float(np.mean([not r["found"] for r in text_records if r["correct"]]))
+    tuning = None
+    if split == "tune":
+        from ..eval.localization import choose_threshold
+
+        threshold, accuracy = choose_threshold([r["margin"] for r in text_records if r["correct"]],
+                                               [r["margin"] for r in absent_records])
+        tuning = {"min_margin": round(threshold, 3), "balanced_accuracy": round(accuracy, 4),
+                  "rule": "found iff margin >= min_margin; positives: correctly localised text goals; "
+                          "negatives: absent concepts (lognav.eval.localization.ABSENT_CONCEPTS)"}
     figures = {k: round(float(v), 4) for k, v in figures.items()}
     payload = dict(figures)
+    if tuning:
+        payload["chosen"] = tuning
+    payload["field_training"] = field_logs
     payload["per_house"] = details
-    payload["provenance"] = provenance(config={"width": width, "height": height, "houses": list(houses)},
-                                       seeds={"houses": list(houses)},
+    from ..memory.mapping import MappingConfig, _config_dict
+    from ..memory.query import QueryConfig
+    from dataclasses import asdict
+
+    payload["provenance"] = provenance(config={"width": width, "height": height, "houses": list(houses), "split": split,
+                                               "mapping": _config_dict(mapping or MappingConfig()),
+                                               "query": asdict(QueryConfig())},
+                                       seeds={"houses": list(houses), "exploration_start": 0},
                                        durations={"total": round(time.perf_counter() - t_start, 1)})
-    write_json(Path(out_dir) / "query.json", payload)
-    return figures
+    write_json(Path(out_dir) / ("query.json" if split == "eval" else "query_tune.json"), payload)
+    return dict(figures, **({"chosen_min_margin": tuning["min_margin"]} if tuning else {}))

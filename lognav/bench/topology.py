@@ -19,10 +19,11 @@ Doors
     within 0.5 m; precision and recall as above.
 Room types
     Accuracy over matched (merged) rooms: right when the predicted type is the type of (one of) the
-    ground-truth room(s). Object observations for the typing come from ``objects``: ``"none"``
-    (shape only), ``"oracle"`` (ground-truth categories and positions of the objects whose
-    footprint the map observed: an upper bound standing in for the image tower until it exists),
-    or a callable ``(scene, occupancy) -> list of (x, y, category[, confidence])``.
+    ground-truth room(s). Three sets of object observations type the same regions: the **image
+    tower's** tracks (the system's own: ``source="record"``, the mapping pipeline of
+    :func:`lognav.memory.mapping.observe` on the exploration's RGB-D recording, the headline),
+    ``none`` (region shape and size only) and ``oracle`` (ground-truth categories and positions of
+    the objects whose footprint the map observed; an upper bound for the typing rule).
 
 Houses: the ten default procedural evaluation houses (:data:`lognav.seeds.DEFAULT_EVAL_HOUSES`)
 and the ten shipped ProcTHOR houses. The segmentation parameters were chosen on tuning houses
@@ -90,30 +91,45 @@ def scan_occupancy(scene: Scene, n_poses: int = 150, seed: int = 0, n_yaws: int 
     return occ
 
 
-def explore_available() -> bool:
-    """Whether :func:`lognav.explore.frontier.explore` can be imported."""
-    try:
-        from ..explore.frontier import explore  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
-def observe(scene: Scene, source: str = "explore", seed: int = 0, n_poses: int = 150, width: int = 160,
-            height: int = 120, info: dict | None = None) -> OccupancyMap:
-    """The observed occupancy of a house.
+def observe(scene: Scene, source: str = "record", seed: int = 0, n_poses: int = 150, width: int = 320,
+            height: int = 240, info: dict | None = None, encoder=None, cache_dir=None):
+    """The observed occupancy of a house, and the image tower's object observations when recorded.
 
     Parameters
     ----------
     scene : Scene
-    source : {"explore", "scan"}
-        Frontier exploration from a start drawn by ``seed`` (:func:`lognav.explore.frontier.explore`
-        at ``width`` x ``height``) or :func:`scan_occupancy`.
+    source : {"record", "explore", "scan"}
+        ``record``: frontier exploration from a start drawn by ``seed`` recorded at ``width`` x
+        ``height`` (cached, :func:`lognav.memory.mapping.record_scene`; the same recording the
+        query benchmark maps) and read back through the mapping pipeline, whose image-tower tracks
+        are the object observations; ``explore``: exploration without recording (occupancy only);
+        ``scan``: :func:`scan_occupancy`.
     seed, n_poses, width, height
         See :func:`scan_occupancy` and :func:`lognav.explore.frontier.explore`.
     info : dict, optional
         Filled with the exploration's summary (coverage of the true navigable area: evaluation only).
+    encoder : Encoder or name, optional
+        For ``record`` (default: the package's image tower).
+    cache_dir : path, optional
+        Root of the recording cache for ``record``.
+
+    Returns
+    -------
+    (OccupancyMap, list of (x, y, category, confidence) or None)
     """
+    if source == "record":
+        from ..explore.frontier import ExplorationConfig
+        from ..memory.mapping import MappingConfig, observe as observe_recording, record_scene
+
+        folder, summary = record_scene(scene, ExplorationConfig(width=width, height=height), seed=seed,
+                                       cache_dir=cache_dir, progress=False)
+        obs = observe_recording(folder, encoder, MappingConfig(), progress=False)
+        if info is not None:
+            info.update(coverage=round(float(summary["coverage"]), 4), stop_reason=summary["stop_reason"],
+                        n_frames=int(summary["n_frames"]), path_length_m=round(float(summary["path_length_m"]), 2),
+                        n_tracks=len(obs.tracks))
+        tracks = [(float(t.centroid[0]), float(t.centroid[1]), t.label, t.confidence) for t in obs.tracks]
+        return obs.occupancy, tracks
     if source == "explore":
         from ..explore.frontier import ExplorationConfig, explore
 
@@ -121,12 +137,12 @@ def observe(scene: Scene, source: str = "explore", seed: int = 0, n_poses: int =
         if info is not None:
             info.update(coverage=round(float(result.coverage), 4), stop_reason=result.stop_reason,
                         n_frames=int(result.n_frames), path_length_m=round(float(result.path_length), 2))
-        return result.occupancy
+        return result.occupancy, None
     if source == "scan":
         if info is not None:
             info.update(n_poses=n_poses)
-        return scan_occupancy(scene, n_poses=n_poses, seed=seed, width=width, height=height)
-    raise ValueError(f"source must be 'explore' or 'scan', got {source!r}")
+        return scan_occupancy(scene, n_poses=n_poses, seed=seed, width=width, height=height), None
+    raise ValueError(f"source must be 'record', 'explore' or 'scan', got {source!r}")
 
 
 def oracle_objects(scene: Scene, occupancy: OccupancyMap) -> list:
@@ -326,9 +342,9 @@ def _houses(seeds, n_procthor: int) -> list:
     return out
 
 
-def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: int = 10, source: str | None = None,
-        seed: int = 0, n_poses: int = 150, width: int = 160, height: int = 120, graphs_dir=None,
-        progress: bool = True) -> dict:
+def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: int = 10, source: str = "record",
+        seed: int = 0, n_poses: int = 150, width: int = 320, height: int = 240, graphs_dir=None,
+        progress: bool = True, cache_dir=None) -> dict:
     """Extract the topometric graph of every benchmark house and score it; write ``topology.json``.
 
     Parameters
@@ -339,19 +355,21 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
         Procedural houses (default: the ten default evaluation houses).
     n_procthor : int
         How many shipped ProcTHOR houses (default all ten).
-    source : {"explore", "scan"}, optional
-        Where the observed occupancy comes from: frontier exploration (the default when
-        :mod:`lognav.explore.frontier` is importable) or :func:`scan_occupancy`.
+    source : {"record", "explore", "scan"}
+        Where the observed occupancy (and the object observations) come from; see :func:`observe`.
+        Only ``record`` types rooms with the image tower.
     seed : int
         Seed of the exploration start / scan poses (the same for every house).
     n_poses : int
         Scan positions per house (``source="scan"``).
     width, height : int [px]
-        Depth image size used to observe.
+        Image size used to observe (default: the mapping pipeline's 320 x 240).
     graphs_dir : path, optional
-        Also write each house's graph there (``<house>.json``).
+        Also write each house's graph (typed by the image tower where available) there.
     progress : bool
         Show a progress bar.
+    cache_dir : path, optional
+        Root of the recording cache (default ``<repo>/.cache``).
 
     Returns
     -------
@@ -360,19 +378,20 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
     """
     from tqdm import tqdm
 
+    from ..encoders import load_encoder
     from ..memory.topology import build_topology
 
     t_start = time.perf_counter()
-    if source is None:
-        source = "explore" if explore_available() else "scan"
-    if source not in ("explore", "scan"):
-        raise ValueError(f"source must be 'explore' or 'scan', got {source!r}")
+    if source not in ("record", "explore", "scan"):
+        raise ValueError(f"source must be 'record', 'explore' or 'scan', got {source!r}")
+    encoder = load_encoder() if source == "record" else None
     rows, timings = [], []
     for set_name, name, load in tqdm(_houses(seeds, n_procthor), desc="topology", disable=not progress):
         scene = load()
         t0 = time.perf_counter()
         info: dict = {}
-        occ = observe(scene, source, seed=seed, n_poses=n_poses, width=width, height=height, info=info)
+        occ, tracks = observe(scene, source, seed=seed, n_poses=n_poses, width=width, height=height, info=info,
+                              encoder=encoder, cache_dir=cache_dir)
         t_observe = time.perf_counter() - t0
         t0 = time.perf_counter()
         graph = build_topology(occ)  # shape-only room types (no object observations)
@@ -381,31 +400,34 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
         row = {"set": set_name, "house": name, "n_gt_rooms_as_given": len(scene.rooms),
                "observe_s": round(t_observe, 2), "extract_s": round(t_extract, 3), "observation": info}
         row.update(score_house(graph, scene, occ.shape, occ.origin, occ.resolution))
-        row["no_objects_n_type_correct"] = row["merged_n_type_correct"]
+        row["no_objects_n_type_correct"] = row.pop("merged_n_type_correct")
         graph.assign_room_types(oracle_objects(scene, occ))
-        oracle = score_house(graph, scene, occ.shape, occ.origin, occ.resolution)
-        row["oracle_n_type_correct"] = oracle["merged_n_type_correct"]
-        row["merged_n_type_correct"] = oracle["merged_n_type_correct"]
+        row["oracle_n_type_correct"] = score_house(graph, scene, occ.shape, occ.origin, occ.resolution)["merged_n_type_correct"]
+        if tracks is not None:
+            graph.assign_room_types(tracks)
+            row["image_tower_n_type_correct"] = score_house(graph, scene, occ.shape, occ.origin,
+                                                            occ.resolution)["merged_n_type_correct"]
         rows.append(row)
         if graphs_dir is not None:
             graph.metadata.update(house=name, source=source,
-                                  room_types_from="ORACLE: ground-truth categories of the objects the map observed")
+                                  room_types_from="image-tower tracks" if tracks is not None else
+                                  "ORACLE: ground-truth categories of the objects the map observed")
             graph.to_json(Path(graphs_dir) / f"{name}.json")
     figures = {}
-    for set_name in ("procedural", "procthor"):
-        sel = [r for r in rows if r["set"] == set_name]
+    typings = ["image_tower", "oracle", "no_objects"] if source == "record" else ["oracle", "no_objects"]
+    names = {"image_tower": "", "oracle": "_oracle_objects", "no_objects": "_no_objects"}
+    for set_name in ("procedural", "procthor", None):
+        sel = [r for r in rows if set_name is None or r["set"] == set_name]
         if not sel:
             continue
-        agg = aggregate(sel, set_name)
+        if set_name is not None:
+            agg = aggregate(sel, set_name)
+            agg.pop(f"{set_name}_room_type_accuracy")
+            figures.update(agg)
         matched = sum(r["merged_n_matched_rooms"] for r in sel)
-        type_acc = agg.pop(f"{set_name}_room_type_accuracy")
-        agg[f"{set_name}_room_type_accuracy_oracle_objects"] = type_acc
-        agg[f"{set_name}_room_type_accuracy_no_objects"] = (
-            sum(r["no_objects_n_type_correct"] for r in sel) / matched if matched else 0.0)
-        figures.update(agg)
-    matched = sum(r["merged_n_matched_rooms"] for r in rows)
-    figures["room_type_accuracy_oracle_objects"] = sum(r["oracle_n_type_correct"] for r in rows) / matched if matched else 0.0
-    figures["room_type_accuracy_no_objects"] = sum(r["no_objects_n_type_correct"] for r in rows) / matched if matched else 0.0
+        for typing in typings:
+            key = (f"{set_name}_" if set_name else "") + "room_type_accuracy" + names[typing]
+            figures[key] = sum(r[f"{typing}_n_type_correct"] for r in sel) / matched if matched else 0.0
     figures["extract_time_mean_s"] = float(np.mean(timings)) if timings else 0.0
     figures["extract_time_max_s"] = float(np.max(timings)) if timings else 0.0
     figures = {k: round(float(v), 4) for k, v in figures.items()}
@@ -427,10 +449,13 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
                  "targets) merges ground-truth rooms joined by openings (open plan, no wall); *_as_given does not.",
         "doors": "entrances of kind 'door' vs ground-truth doors of kind 'door' between two rooms (not to the "
                  "outside, not inside one merged room), one-to-one within 0.5 m.",
-        "room types": "accuracy over matched (merged) rooms; *_oracle_objects: ground-truth categories of the "
-                      "objects the map observed (an upper bound until the image tower's detections are wired in); "
+        "room types": "accuracy over matched (merged) rooms. room_type_accuracy: typed from the image tower's "
+                      "tracks of the recording (the system's own input); *_oracle_objects: ground-truth "
+                      "categories of the objects the map observed (an upper bound for the typing rule); "
                       "*_no_objects: region shape and size only.",
-        "tuning": "segmentation and room-type rules were tuned on lognav.seeds.TUNE_HOUSE_SEEDS houses only.",
+        "tuning": "segmentation and room-type rules were tuned on lognav.seeds.TUNE_HOUSE_SEEDS houses only. "
+                  "There is no separate ProcTHOR tuning set: the ten shipped houses are the only ProcTHOR data, so "
+                  "changes made after looking at them (see the issue notes) make those figures optimistic.",
     }
     payload["houses"] = rows
     payload["provenance"] = provenance(
@@ -445,12 +470,12 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
 
 
 def main(argv=None) -> int:
-    """``python -m lognav.bench.topology [--source scan|explore] [--out-dir DIR]``."""
+    """``python -m lognav.bench.topology [--source record|explore|scan] [--out-dir DIR]``."""
     import argparse
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out-dir", default="paper_results/bench")
-    parser.add_argument("--source", choices=["explore", "scan"], default=None)
+    parser.add_argument("--source", choices=["record", "explore", "scan"], default="record")
     parser.add_argument("--n-procthor", type=int, default=10)
     parser.add_argument("--graphs-dir", default=None)
     args = parser.parse_args(argv)

@@ -39,6 +39,35 @@ def localization_rate(distances, threshold: float = LOCALIZATION_DISTANCE) -> fl
     return float(np.mean(d <= threshold))
 
 
+def choose_threshold(positive, negative) -> tuple[float, float]:
+    """The threshold ``t`` of the rule "found iff score >= t" with the best balanced accuracy.
+
+    Balanced accuracy = (share of ``positive`` scores >= t + share of ``negative`` scores < t) / 2;
+    candidates are the midpoints between consecutive distinct scores; ties go to the lowest ``t``
+    (fewer true goals rejected).
+
+    Parameters
+    ----------
+    positive : sequence of float
+        Scores of goals that should be found (correctly localised goals present in the house).
+    negative : sequence of float
+        Scores of goals that should not be found (absent concepts).
+
+    Returns
+    -------
+    (threshold, balanced accuracy)
+    """
+    pos, neg = np.asarray(positive, float), np.asarray(negative, float)
+    pos, neg = pos[np.isfinite(pos)], neg[np.isfinite(neg)]
+    if pos.size == 0 or neg.size == 0:
+        raise ValueError("choose_threshold needs at least one positive and one negative score")
+    values = np.unique(np.concatenate([pos, neg]))
+    candidates = np.concatenate([[values[0] - 1e-3], (values[1:] + values[:-1]) / 2, [values[-1] + 1e-3]])
+    acc = np.array([(np.mean(pos >= t) + np.mean(neg < t)) / 2 for t in candidates])
+    k = int(np.argmax(acc))  # first maximum = lowest threshold
+    return float(candidates[k]), float(acc[k])
+
+
 def goal_sets(scene: Scene, grid, seed: int, image_size=(240, 320)) -> dict:
     """The goals of one house for the three tasks.
 
@@ -98,11 +127,12 @@ def evaluate_localization(scene: Scene, query, grid, seed: int = 0) -> dict:
             d = distance_to_instances(result.p_end, scene, ids)
             records.append({"goal": goal if isinstance(goal, str) else f"image of instance {ids[0]}",
                             "instance_ids": ids, "distance_m": round(d, 3), "confidence": round(result.confidence, 4),
-                            "found": bool(result.found), "correct": bool(d <= LOCALIZATION_DISTANCE)})
+                            "margin": round(float(result.margin), 4), "found": bool(result.found), "correct": bool(d <= LOCALIZATION_DISTANCE)})
         out[task] = {"rate": localization_rate([r["distance_m"] for r in records]) if records else float("nan"),
                      "n": len(records), "records": records}
     absent = [query.text(c) for c in ABSENT_CONCEPTS]
     out["absent"] = {"rate": float(np.mean([not r.found for r in absent])), "n": len(absent),
-                     "records": [{"goal": c, "confidence": round(r.confidence, 4), "found": bool(r.found)}
+                     "records": [{"goal": c, "confidence": round(r.confidence, 4), "margin": round(float(r.margin), 4),
+                                  "found": bool(r.found)}
                                  for c, r in zip(ABSENT_CONCEPTS, absent)]}
     return out

@@ -59,19 +59,23 @@ class FieldConfig:
     """Size of the instance head; 0 = no instance head."""
     lr: float = 1e-3
     """Adam learning rate of the MLP and heads (Topo-Field: 1e-4 on a GPU for many more steps)."""
-    grid_lr: float = 1e-3
-    """Adam learning rate of the hash tables (Instant-NGP uses 1e-2 on a GPU; not yet better here)."""
-    balance: float = 0.0
+    grid_lr: float = 1e-2
+    """Adam learning rate of the hash tables (Instant-NGP's value). Chosen on tuning houses
+    9000-9001 over 1e-3: ObjectNav localisation 0.83 -> 1.0 at 400 steps."""
+    balance: float = 0.5
     """Batches draw points with probability ``count(target) ** -balance`` of their vision target
-    (0 = uniform); > 0 favours small objects seen in few pixels. Under evaluation, not yet better."""
+    (0 = uniform); > 0 favours small objects seen in few pixels over walls and floor. 0.5 and 1.0
+    were equal on tuning houses (both far better than 0); 0.5 is the milder."""
     weight_decay: float = 0.003
     """Adam weight decay (Topo-Field's value), on the MLP only."""
     batch_size: int = 4096
     """Points per step."""
-    steps: int = 800
-    """Training steps."""
-    max_seconds: float = 90.0
-    """Stop training after this wall time [s]."""
+    steps: int = 400
+    """Training steps. A fixed count (not a wall-time budget) makes the map, and every table built
+    on it, the same on any machine; 400 steps take 70-80 s on 2 idle cores (``lognav bench mapping``)."""
+    max_seconds: float | None = None
+    """Optional wall-time cap [s]; ``None`` runs all ``steps`` (deterministic). When the cap stops
+    training, the log says so (``stopped_by: "time"``)."""
     temperature_init: float = 1 / 0.07
     """Initial logit scale (CLIP)."""
     temperature_max: float = 100.0
@@ -219,7 +223,7 @@ def train_field(data: FieldTrainingData, config: FieldConfig | None = None, boun
         if step % 50 == 0 or step == cfg.steps - 1:
             history.append({"step": step, **{k: round(float(v.detach()), 4) for k, v in losses.items()}})
             bar.set_postfix(loss=f"{float(total.detach()):.3f}")
-        if time.perf_counter() - t0 > cfg.max_seconds:
+        if cfg.max_seconds is not None and time.perf_counter() - t0 > cfg.max_seconds:
             reason = "time"
             break
     field.eval()

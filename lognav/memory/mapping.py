@@ -83,25 +83,49 @@ def _voxel_sample(points: np.ndarray, voxel: float, cap: int, rng) -> np.ndarray
     return sample
 
 
-def build_map(recording, encoder=None, config: MappingConfig | None = None, progress: bool = True):
-    """Build the scene memory from a recording.
+@dataclass
+class Observations:
+    """What the mapping pipeline extracted from a recording before the field is trained.
+
+    Attributes
+    ----------
+    occupancy : OccupancyMap
+    tracks : list of lognav.memory.observations.Track
+    graph : lognav.memory.topology.TopoGraph
+    data : FieldTrainingData
+        The field's supervision (points, depths, distinct targets, per-point target ids).
+    track_ids : (n,) int32, the mask track of each training point (0 = structure)
+    query_points : (m, 3) float32, world frame [m], P*
+    durations : dict, seconds per stage
+    """
+
+    occupancy: object
+    tracks: list
+    graph: object
+    data: FieldTrainingData
+    track_ids: np.ndarray
+    query_points: np.ndarray
+    durations: dict
+
+
+def observe(recording, encoder=None, config: MappingConfig | None = None, progress: bool = True) -> Observations:
+    """Stages 1-3 and the field's targets: occupancy, labelled tracks, the graph G and P*.
 
     Parameters
     ----------
     recording : lognav.explore.recording.Recording or path
-    encoder : Encoder or name, optional (default: the package's image tower + Sentence-BERT)
+    encoder : Encoder or name, optional
     config : MappingConfig
 
     Returns
     -------
-    lognav.memory.bundle.MapBundle
+    Observations
     """
     from ..encoders import load_encoder
+    from ..encoders.crops import crop_instance
     from ..explore.recording import Recording
-    from .bundle import MapBundle
     from .observations import label_tracks
     from .topology import build_topology
-    from ..encoders.crops import crop_instance
 
     cfg = config or MappingConfig()
     rec = recording if isinstance(recording, Recording) else Recording(recording)
@@ -180,25 +204,60 @@ def build_map(recording, encoder=None, config: MappingConfig | None = None, prog
         targets["instance"] = np.stack([tr.instance_embedding for tr in inst]).astype(np.float32)
         target_ids["instance"] = np.array([inst_index.get(t, -1) for t in track_ids], np.int64)
     data = FieldTrainingData(points, depth, targets, target_ids)
+    query_points = _voxel_sample(points[points[:, 2] >= cfg.floor_height], cfg.query_voxel, cfg.max_query_points, rng)
     durations["targets"] = time.perf_counter() - t1
+    return Observations(occupancy, tracks, graph, data, track_ids, query_points, durations)
+
+
+def build_map(recording, encoder=None, config: MappingConfig | None = None, progress: bool = True):
+    """Build the scene memory from a recording: :func:`observe`, then train the field.
+
+    Parameters
+    ----------
+    recording : lognav.explore.recording.Recording or path
+    encoder : Encoder or name, optional (default: the package's image tower + Sentence-BERT)
+    config : MappingConfig
+
+    Returns
+    -------
+    lognav.memory.bundle.MapBundle
+    """
+    from ..encoders import load_encoder
+    from ..explore.recording import Recording
+
+    cfg = config or MappingConfig()
+    rec = recording if isinstance(recording, Recording) else Recording(recording)
+    encoder = load_encoder(encoder)
+    t0 = time.perf_counter()
+    obs = observe(rec, encoder, cfg, progress)
+    field_net, field_log = train_observations(obs, cfg.field, progress)
+    durations = dict(obs.durations, field=field_log["seconds"], total=time.perf_counter() - t0)
+    return bundle_from(obs, field_net, rec, encoder, cfg, durations, field_log)
+
+
+def train_observations(obs: Observations, config: FieldConfig, progress: bool = True):
+    """Train the field on an :class:`Observations`' supervision; returns ``(field, log)``."""
     from dataclasses import replace
 
     # the heads live in the encoder's space (384-d for Sentence-BERT, 512-d for CLIP ViT-B/32)
-    field_cfg = replace(cfg.field, embedding_dim=int(targets["semantic"].shape[1]))
-    field_net, field_log = train_field(data, field_cfg, progress=progress)
-    durations["field"] = field_log["seconds"]
-    query_points = _voxel_sample(points[points[:, 2] >= cfg.floor_height], cfg.query_voxel, cfg.max_query_points, rng)
-    durations["total"] = time.perf_counter() - t0
-    bundle = MapBundle(
-        field=field_net, graph=graph.to_dict(), occupancy=occupancy, points=query_points,
+    field_cfg = replace(config, embedding_dim=int(obs.data.targets["semantic"].shape[1]))
+    return train_field(obs.data, field_cfg, progress=progress)
+
+
+def bundle_from(obs: Observations, field_net, rec, encoder, cfg: MappingConfig, durations: dict, field_log: dict):
+    """Assemble the :class:`~lognav.memory.bundle.MapBundle` of a trained field."""
+    from .bundle import MapBundle
+
+    return MapBundle(
+        field=field_net, graph=obs.graph.to_dict(), occupancy=obs.occupancy, points=obs.query_points,
         intrinsics=rec.intrinsics, encoder={"name": encoder.name},
         tracks=[{"track_id": tr.track_id, "label": tr.label, "confidence": round(tr.confidence, 4),
-                 "centroid": np.round(tr.centroid, 3).tolist(), "n_views": tr.n_views} for tr in tracks],
-        metadata={"recording": str(rec.folder), "scene": rec.meta.get("scene"), "frames_used": len(frame_ids),
+                 "centroid": np.round(tr.centroid, 3).tolist(), "n_views": tr.n_views} for tr in obs.tracks],
+        metadata={"recording": str(rec.folder), "scene": rec.meta.get("scene"),
+                  "frames_used": len(range(0, len(rec), cfg.frame_stride)),
                   "durations_s": {k: round(v, 2) for k, v in durations.items()}, "field_log": field_log,
                   "mapping_config": _config_dict(cfg)},
     )
-    return bundle
 
 
 def room_types_at(graph, xy: np.ndarray) -> np.ndarray:
@@ -272,12 +331,46 @@ def cached_map(recording_folder, encoder=None, config: MappingConfig | None = No
 RECORDINGS_DIR = REPO_ROOT / ".cache" / "recordings"
 
 
+def record_scene(scene, exploration=None, seed: int = 0, cache_dir=None, progress: bool = True):
+    """Explore a house once and keep its recording, keyed by the scene, the config and the seed.
+
+    Returns
+    -------
+    (Path of the recording folder, dict exploration summary: coverage, path length, frames, ...)
+    """
+    import shutil
+
+    from ..explore.frontier import ExplorationConfig, explore
+    from ..scenes.model import atomic_write_text
+
+    exploration = exploration or ExplorationConfig()
+    root = Path(cache_dir) if cache_dir else REPO_ROOT / ".cache"
+    h = hashlib.sha256()
+    h.update(json.dumps(scene.to_dict(), sort_keys=True).encode())
+    h.update(json.dumps(asdict(exploration), sort_keys=True, default=str).encode())
+    h.update(str(seed).encode())
+    folder = root / "recordings" / f"{scene.name}-{h.hexdigest()[:16]}"
+    done = folder / "exploration_summary.json"
+    if not done.exists():
+        partial = folder.with_name(folder.name + ".partial")
+        shutil.rmtree(partial, ignore_errors=True)  # an interrupted run restarts its house
+        result = explore(scene, exploration, recording_dir=partial, seed=seed, progress=progress)
+        summary = {"coverage": result.coverage, "path_length_m": result.path_length, "n_frames": result.n_frames,
+                   "stop_reason": result.stop_reason, "duration_s": result.duration_s,
+                   "path": np.round(np.asarray(result.path), 3).tolist()}
+        atomic_write_text(partial / "exploration_summary.json", json.dumps(summary, indent=1))
+        shutil.rmtree(folder, ignore_errors=True)
+        partial.rename(folder)
+    return folder, json.loads(done.read_text())
+
+
 def map_scene(scene, exploration=None, mapping: MappingConfig | None = None, encoder=None, seed: int = 0,
               cache_dir=None, progress: bool = True) -> dict:
     """Explore a house and build its memory, reusing cached recordings and maps.
 
-    The recording is keyed by the scene's content, the exploration config and the seed; the map
-    by the recording's content, the mapping config and the encoder (:func:`cached_map`).
+    The recording is keyed by the scene's content, the exploration config and the seed
+    (:func:`record_scene`); the map by the recording's content, the mapping config and the
+    encoder (:func:`cached_map`).
 
     Parameters
     ----------
@@ -296,29 +389,7 @@ def map_scene(scene, exploration=None, mapping: MappingConfig | None = None, enc
         ``bundle``, ``bundle_path``, ``recording`` (folder), ``exploration`` (the summary
         written beside the recording: coverage, path length, frames, durations).
     """
-    from ..explore.frontier import ExplorationConfig, explore
-    from ..scenes.model import atomic_write_text
-
-    exploration = exploration or ExplorationConfig()
     root = Path(cache_dir) if cache_dir else REPO_ROOT / ".cache"
-    h = hashlib.sha256()
-    h.update(json.dumps(scene.to_dict(), sort_keys=True).encode())
-    h.update(json.dumps(asdict(exploration), sort_keys=True, default=str).encode())
-    h.update(str(seed).encode())
-    folder = root / "recordings" / f"{scene.name}-{h.hexdigest()[:16]}"
-    done = folder / "exploration_summary.json"
-    if not done.exists():
-        import shutil
-
-        partial = folder.with_name(folder.name + ".partial")
-        shutil.rmtree(partial, ignore_errors=True)  # an interrupted run restarts its house
-        result = explore(scene, exploration, recording_dir=partial, seed=seed, progress=progress)
-        summary = {"coverage": result.coverage, "path_length_m": result.path_length, "n_frames": result.n_frames,
-                   "stop_reason": result.stop_reason, "duration_s": result.duration_s,
-                   "path": np.round(np.asarray(result.path), 3).tolist()}
-        atomic_write_text(partial / "exploration_summary.json", json.dumps(summary, indent=1))
-        shutil.rmtree(folder, ignore_errors=True)
-        partial.rename(folder)
-    summary = json.loads(done.read_text())
+    folder, summary = record_scene(scene, exploration, seed, cache_dir, progress)
     bundle, path = cached_map(folder, encoder, mapping, cache_dir=root / "maps", progress=progress)
     return {"bundle": bundle, "bundle_path": path, "recording": folder, "exploration": summary}

@@ -3,9 +3,18 @@
 Following the paper, a goal is encoded into the field's embedding space and a uniform sample of
 observed points P* is scored by cosine similarity with the field's heads; the best point is
 ``p_end``. Scores are averaged over each point's neighbours within ``smooth_radius`` so a single
-noisy point cannot win. The confidence is the best smoothed score; below ``min_confidence`` the
-goal is reported as not found (a concept absent from the house, "a piano", must not return a
-random point). A 3D point goal is snapped to the nearest observed traversable cell, or rejected.
+noisy point cannot win. The confidence is the best smoothed score.
+
+"Not found" (a concept absent from the house, "a piano", must not return a random point): cosine
+scores have no absolute scale -- a correct "potted plant" may score lower than an absent "a
+guitar" scores on a shelf -- so a text goal is judged against a reference vocabulary (the
+captions "a {category}" of the encoder's categories, plus wall and floor): the ``margin`` is the
+goal's smoothed score at ``p_end`` minus the best competing caption's score there (captions that
+paraphrase the goal, text cosine >= ``paraphrase_similarity``, do not compete). A goal that explains
+its best point worse than some caption does by more than ``min_margin`` is not found; so is one
+whose confidence is below ``min_confidence``. Both thresholds were chosen on tuning houses
+(:data:`lognav.seeds.TUNE_HOUSE_SEEDS`). A 3D point goal is snapped to the nearest observed
+traversable cell, or rejected.
 """
 
 from __future__ import annotations
@@ -31,8 +40,15 @@ class QueryConfig:
     """Heads and weights for image goals (instance falls back to vision when absent)."""
     smooth_radius: float = 0.25
     """Scores are averaged over neighbours within this radius [m]."""
-    min_confidence: float = 0.5
-    """Text goals scoring below this are 'not found' (chosen on tuning houses, lognav.seeds)."""
+    min_confidence: float = 0.0
+    """Text goals whose best smoothed score is below this are 'not found'."""
+    min_margin: float = -0.05
+    """Text goals whose margin over the best reference caption at ``p_end`` is below this are
+    'not found' (chosen on tuning houses, lognav.seeds)."""
+    reference_captions: tuple = ()
+    """The reference vocabulary; empty = "a {c}" for the package's object categories, a wall, a floor."""
+    paraphrase_similarity: float = 0.7
+    """Captions this close (text cosine) to the goal are paraphrases of it, not competitors."""
     min_confidence_image: float = 0.3
     """The same for image goals."""
     snap_radius: float = 1.0
@@ -50,6 +66,8 @@ class QueryResult:
     confidence : float
     scores : (n,) float, smoothed score of every point of P*
     message : str
+    margin : float
+        Text goals: the goal's score at ``p_end`` minus the best reference caption's (NaN otherwise).
     """
 
     found: bool
@@ -57,6 +75,7 @@ class QueryResult:
     confidence: float
     scores: np.ndarray
     message: str = ""
+    margin: float = float("nan")
 
 
 class GoalQuery:
@@ -87,6 +106,9 @@ class GoalQuery:
         cols = np.concatenate([pairs[:, 1], pairs[:, 0], np.arange(n)])
         adjacency = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n)).tocsr()
         self._smoother = adjacency.multiply(1.0 / np.asarray(adjacency.sum(1))).tocsr()
+        captions = self.config.reference_captions or _default_captions()
+        self.reference_captions = tuple(captions)
+        self._reference = np.asarray(encoder.encode_text(list(captions)), np.float32)
 
     def _smooth(self, raw: np.ndarray) -> np.ndarray:
         return self._smoother @ raw
@@ -108,13 +130,37 @@ class GoalQuery:
         msg = "" if found else f"{what}: not found (confidence {confidence:.2f} < {threshold:.2f})"
         return QueryResult(found, self.points[best].astype(float), confidence, scores, msg)
 
+    def reference_scores(self, index: int) -> np.ndarray:
+        """(k,) float: the smoothed text score of each reference caption at point ``index`` of P*."""
+        weights = self.config.text_weights
+        row = self._smoother[index]  # (1, n) sparse neighbour weights
+        total, norm = np.zeros(len(self._reference)), 0.0
+        for head, w in weights:
+            head = head if head in self.embeddings else "vision"
+            total += w * np.asarray(row @ (self.embeddings[head] @ self._reference.T)).ravel()
+            norm += w
+        return total / max(norm, 1e-9)
+
     def text(self, goal: str) -> QueryResult:
         """A text goal ("chair", "the chair in the dining room")."""
         if not goal or not goal.strip():
             raise QueryError("empty text goal; give an object, optionally with its room ('the chair in the kitchen')")
         e = self.encoder.encode_text([goal])[0]
         vectors = {"semantic": e, "vision": e, "region": e}
-        return self._result(self._score(vectors, self.config.text_weights), self.config.min_confidence, repr(goal))
+        result = self._result(self._score(vectors, self.config.text_weights), self.config.min_confidence, repr(goal))
+        best = int(np.argmax(result.scores))
+        reference = self.reference_scores(best)
+        reference[self._reference @ e >= self.config.paraphrase_similarity] = -np.inf
+        k = int(np.argmax(reference))
+        if not np.isfinite(reference[k]):  # every caption paraphrases the goal
+            result.margin = float("inf")
+            return result
+        result.margin = float(result.confidence - reference[k])
+        if result.found and result.margin < self.config.min_margin:
+            result.found = False
+            result.message = (f"{goal!r}: not found (its best point is better explained by "
+                              f"{self.reference_captions[k]!r}: margin {result.margin:.2f} < {self.config.min_margin:.2f})")
+        return result
 
     def image(self, rgb: np.ndarray) -> QueryResult:
         """An image goal: an (h, w, 3) uint8 view of the target."""
@@ -159,3 +205,9 @@ class GoalQuery:
         z = xyz[2] if xyz.size == 3 else 0.0
         msg = "" if d[k] == 0 else f"snapped {d[k]:.2f} m to the nearest traversable point"
         return QueryResult(True, np.array([xy[0], xy[1], z]), 1.0, np.zeros(0), msg)
+
+
+def _default_captions() -> tuple:
+    from ..categories import OBJECT_CATEGORIES
+
+    return tuple(f"a {c}" for c in OBJECT_CATEGORIES) + ("a wall", "a floor")
