@@ -70,6 +70,8 @@ def test_bundle_round_trip_and_bad_files(mapped, tmp_path):
     a, b = out["bundle"].field.embed(p), back.field.embed(p)
     assert all(np.allclose(a[k], b[k], atol=1e-6) for k in a)
     assert np.array_equal(back.occupancy.grid, out["bundle"].occupancy.grid)
+    assert np.array_equal(back.occupancy.overhead, out["bundle"].occupancy.overhead)
+    assert back.occupancy.config == out["bundle"].occupancy.config
     truncated = tmp_path / "cut.lognav-map"
     truncated.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
     with pytest.raises(BundleError, match="corrupted or truncated"):

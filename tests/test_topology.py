@@ -246,3 +246,32 @@ def test_door_flush_with_a_corner(door_lo):
     topo = build_topology(scan_occupancy(scene, n_poses=25, seed=2))
     assert len(topo.region_ids) == 2 and len(topo.entrance_ids) == 1
     assert np.linalg.norm(topo.graph.nodes[topo.entrance_ids[0]]["position"] - centre) < 0.3
+
+
+def wall_filling_door_scene() -> Scene:
+    """Rooms a = [0, 4] x [0, 2] and b = [4, 8] x [0, 2] whose shared wall is all door: a 2 m
+    doorway from corner to corner under a lintel (no jamb to find)."""
+    outer = [(0, 0), (8, 0), (8, 2), (0, 2)]
+    walls = [Wall(f"w{i}", outer[i], outer[(i + 1) % 4]) for i in range(4)]
+    walls.append(Wall("mid", (4, 0), (4, 2), holes=[(0.0, 2.0, 0.0, 2.1)]))
+    rooms = [Room("a", "bedroom", [(0, 0), (4, 0), (4, 2), (0, 2)]), Room("b", "office", [(4, 0), (8, 0), (8, 2), (4, 2)])]
+    return Scene("wall_door", rooms, walls, [Door("d", np.array([4.0, 1.0]), 2.0, np.pi / 2, ("a", "b"), "mid")], [])
+
+
+def test_a_door_filling_a_whole_wall_is_found_by_its_lintel():
+    from dataclasses import replace
+
+    from lognav.memory.rooms import RoomSegConfig
+
+    scene = wall_filling_door_scene()
+    occ = scan_occupancy(scene, n_poses=40, seed=0)
+    assert (occ.overhead > 0).any()
+    topo = build_topology(occ)
+    sc = score_house(topo, scene, occ.shape, occ.origin, occ.resolution)
+    assert len(topo.region_ids) == 2 and sc["merged_n_matched_rooms"] == 2
+    assert sc["n_matched_doors"] == 1 and sc["n_pred_doors"] == 1
+    # without the lintel cue the two rooms are one region (what the jamb rule alone gives)
+    from lognav.memory.topology import TopologyConfig
+
+    plain = build_topology(occ, config=TopologyConfig(segmentation=replace(RoomSegConfig(), lintels=False)))
+    assert len(plain.region_ids) == 1

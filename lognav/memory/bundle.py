@@ -77,7 +77,8 @@ class MapBundle:
         }
         arrays = io.BytesIO()
         np.savez_compressed(arrays, occupancy_origin=self.occupancy.origin, occupancy_hits=self.occupancy.hits,
-                            occupancy_free=self.occupancy.free_count, points=self.points.astype(np.float32))
+                            occupancy_free=self.occupancy.free_count, occupancy_overhead=self.occupancy.overhead,
+                            points=self.points.astype(np.float32))
         weights = io.BytesIO()
         torch.save(self.field.state_dict(), weights)
         buf = io.BytesIO()
@@ -135,7 +136,9 @@ def load_bundle(path) -> MapBundle:
         raise BundleError(f"{path}: field weights do not match the stored config ({exc})") from exc
     net.eval()
     occ = OccupancyMap.from_arrays(arrays["occupancy_origin"], arrays["occupancy_hits"], arrays["occupancy_free"],
-                                   OccupancyConfig(**manifest["occupancy_config"]))
+                                   OccupancyConfig(**{k: tuple(v) if isinstance(v, list) else v
+                                                      for k, v in manifest["occupancy_config"].items()}),
+                                   arrays["occupancy_overhead"] if "occupancy_overhead" in arrays.files else None)
     return MapBundle(field=net, graph=manifest["graph"], occupancy=occ, points=arrays["points"],
                      intrinsics=np.asarray(manifest["intrinsics"]), encoder=manifest["encoder"],
                      tracks=manifest["tracks"], metadata=manifest["metadata"])

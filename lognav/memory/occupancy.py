@@ -1,7 +1,7 @@
 """2D occupancy from observed depth only (no ground truth).
 
 Each frame's valid depth pixels are lifted to the world. Points in the robot's height band are
-*obstacle hits*; for every image column a 2D ray is traced from the camera to the column's
+*obstacle hits*, points in ``overhead_band`` (door lintels) *overhead hits*; for every image column a 2D ray is traced from the camera to the column's
 nearest hit (or to its farthest floor point when it sees only floor), marking the cells it passes
 as *free*. A cell is occupied once it collected ``min_hits`` hits, free when it was crossed and is
 not occupied, unknown otherwise. The map grows as frames arrive.
@@ -39,6 +39,10 @@ class OccupancyConfig:
     """Robot radius used by :meth:`OccupancyMap.traversable` [m]."""
     margin: float = 2.0
     """Grid grows by at least this much beyond the observed extent [m]."""
+    overhead_band: tuple = (2.2, 2.45)
+    """Points in this height band [m] are *overhead structure*: over a cell the robot can pass,
+    a door's lintel (interior doors are at most about 2.1 m high, ceilings at least about 2.5 m),
+    which marks a doorway even where no jamb geometry does (a door filling a whole wall)."""
 
 
 class OccupancyMap:
@@ -57,6 +61,7 @@ class OccupancyMap:
         self.origin = None if origin is None else np.asarray(origin, float)
         self.hits = np.zeros(shape, np.int32)
         self.free_count = np.zeros(shape, np.int32)
+        self.overhead = np.zeros(shape, np.int32)
 
     # -- frames ---------------------------------------------------------------------------------
     @property
@@ -75,6 +80,7 @@ class OccupancyMap:
             cols = int(np.ceil((hi[0] + margin - self.origin[0]) / res))
             self.hits = np.zeros((rows, cols), np.int32)
             self.free_count = np.zeros((rows, cols), np.int32)
+            self.overhead = np.zeros((rows, cols), np.int32)
             return
         top = self.origin + np.array(self.shape[::-1]) * res
         if np.all(lo >= self.origin) and np.all(hi < top):
@@ -84,7 +90,7 @@ class OccupancyMap:
         rows = int(np.ceil((new_top[1] - new_origin[1]) / res))
         cols = int(np.ceil((new_top[0] - new_origin[0]) / res))
         dr, dc = (np.round((self.origin - new_origin) / res).astype(int))[::-1]
-        for name in ("hits", "free_count"):
+        for name in ("hits", "free_count", "overhead"):
             old = getattr(self, name)
             grown = np.zeros((rows, cols), np.int32)
             grown[dr:dr + old.shape[0], dc:dc + old.shape[1]] = old
@@ -125,6 +131,7 @@ class OccupancyMap:
         valid = z > 0
         obstacle = valid & (p_world[..., 2] > cfg.floor_band) & (p_world[..., 2] < cfg.agent_height)
         floor = valid & (p_world[..., 2] <= cfg.floor_band)
+        overhead = valid & (p_world[..., 2] >= cfg.overhead_band[0]) & (p_world[..., 2] <= cfg.overhead_band[1])
         cam_xy = world_T_cam[:2, 3]
         pts = p_world[..., :2]
         if not valid.any():
@@ -136,6 +143,9 @@ class OccupancyMap:
         if obstacle.any():
             cells = self.to_cells(pts[obstacle])
             np.add.at(self.hits, (cells[:, 0], cells[:, 1]), 1)
+        if overhead.any():
+            cells = self.to_cells(pts[overhead])
+            np.add.at(self.overhead, (cells[:, 0], cells[:, 1]), 1)
         # free space: per column, up to the nearest obstacle (or the farthest floor point)
         dist = np.linalg.norm(pts - cam_xy, axis=-1)
         far_obstacle = np.where(obstacle, dist, np.inf).min(axis=0)
@@ -203,12 +213,15 @@ class OccupancyMap:
     def to_dict(self) -> dict:
         """Arrays and metadata for a map bundle."""
         return {"origin": self.origin.tolist(), "resolution": self.resolution,
-                "hits": self.hits, "free_count": self.free_count}
+                "hits": self.hits, "free_count": self.free_count, "overhead": self.overhead}
 
     @classmethod
-    def from_arrays(cls, origin, hits, free_count, config: OccupancyConfig | None = None) -> "OccupancyMap":
+    def from_arrays(cls, origin, hits, free_count, config: OccupancyConfig | None = None,
+                    overhead=None) -> "OccupancyMap":
         m = cls(config, origin, hits.shape)
         m.hits, m.free_count = hits.astype(np.int32), free_count.astype(np.int32)
+        if overhead is not None:
+            m.overhead = np.asarray(overhead, np.int32)
         return m
 
 

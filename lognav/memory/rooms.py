@@ -26,6 +26,9 @@ small room, so no clearance threshold can tell them from the room)::
                      (not furniture; not a perpendicular wall, which is how a corridor crossing looks)
                      and the space on both sides of the gap is observed free; the jambs' lines are
                      continued as walls through what is not free space;
+       Doorways are also found under *lintels* (``lintels``): passable cells with overhead
+                     structure (points 2.2-2.45 m high) in a thin straight band, which finds a
+                     door that fills a whole wall between two corners, where no jamb shows;
     4. seeds         connected components of observed-free cells (eroded by seed_erosion, so sensing
                      slits at wall joints join nothing) with walls and doorway gaps removed;
     5. watershed     the seeds flood the house's interior (free, furniture and enclosed unknown
@@ -97,6 +100,15 @@ class RoomSegConfig:
     """Regions touching over more than this without a wall or doorway between them merge [m]."""
     manhattan: bool = True
     """Estimate the dominant wall direction and rotate the map so walls run along the axes."""
+    lintels: bool = True
+    """Also find doorways under a lintel: passable cells with overhead structure over them
+    (:attr:`OccupancyMap.overhead`) in a thin straight band between door_min_width and
+    door_max_width long. This finds doors that fill a whole wall between two corners, where no
+    jamb geometry shows."""
+    lintel_min_hits: int = 2
+    """Overhead hits before a cell counts as under a lintel."""
+    lintel_max_depth: float = 0.45
+    """Thickest band of lintel cells across the doorway [m] (a wall plus sensing spread)."""
 
 
 @dataclass
@@ -486,7 +498,51 @@ def _relabel(labels: np.ndarray, mapping: dict) -> np.ndarray:
     return lut[labels]
 
 
-def _segment_aligned(grid: np.ndarray, res: float, cfg: RoomSegConfig):
+def _lintel_gaps(lintel: np.ndarray, occ: np.ndarray, free: np.ndarray, res: float, cfg: RoomSegConfig, existing):
+    """Doorways under lintels: gap boxes ``(axis, r0, r1, c0, c1)`` as in :func:`_doorway_gaps`
+    (for ``"v"`` in the transposed grid), skipping those overlapping an ``existing`` gap."""
+    under = ndimage.binary_closing(lintel & ~occ, structure=np.ones((3, 3))) & ~occ
+    labels, n = ndimage.label(under, structure=np.ones((3, 3)))
+    min_len = int(np.ceil(cfg.door_min_width / res))
+    max_len = int(np.floor(cfg.door_max_width / res))
+    max_depth = max(1, int(round(cfg.lintel_max_depth / res)))
+    depth = max(1, int(round(cfg.passage_depth / res)))
+    rows, cols = occ.shape
+
+    def taken(axis, r0, r1, c0, c1):
+        for a, q0, q1, d0, d1 in existing:
+            if a == axis and c0 <= d1 and d0 <= c1 and r0 - 3 <= q1 and q0 <= r1 + 3:
+                return True
+        return False
+
+    out = []
+    for k, box in enumerate(ndimage.find_objects(labels), start=1):
+        if box is None:
+            continue
+        (rs, cs) = box
+        r0, r1, c0, c1 = rs.start, rs.stop - 1, cs.start, cs.stop - 1
+        h, w = r1 - r0 + 1, c1 - c0 + 1
+        if h <= max_depth and min_len <= w <= max_len:  # a band along a horizontal wall line
+            axis, g, f = "h", (r0, r1, c0, c1), free
+        elif w <= max_depth and min_len <= h <= max_len:  # along a vertical one: transposed grid
+            axis, g, f = "v", (c0, c1, r0, r1), free.T
+        else:
+            continue
+        q0, q1, d0, d1 = g
+        m = max(1, (d1 - d0 + 1) // 5)
+        mid = slice(d0 + m, d1 - m + 1)
+        below = f[max(0, q0 - depth):q0, mid]
+        above = f[q1 + 1:min(f.shape[0], q1 + 1 + depth), mid]
+        if below.size == 0 or above.size == 0:
+            continue
+        if below.mean() < cfg.passage_free_fraction or above.mean() < cfg.passage_free_fraction:
+            continue
+        if not taken(axis, *g):
+            out.append((axis,) + g)
+    return out
+
+
+def _segment_aligned(grid: np.ndarray, res: float, cfg: RoomSegConfig, lintel: np.ndarray | None = None):
     """Segment an axis-aligned grid; returns labels, walls, gap boxes [(axis, r0, r1, c0, c1)]."""
     from skimage.segmentation import watershed
 
@@ -507,6 +563,8 @@ def _segment_aligned(grid: np.ndarray, res: float, cfg: RoomSegConfig):
     strong = strong_h | strong_v.T  # walls seen from both sides (room boundaries)
     gaps = [("h",) + g for g in _doorway_gaps(pieces_h, occ, free, res, cfg)]
     gaps += [("v",) + g for g in _doorway_gaps(pieces_v, occ.T, free.T, res, cfg)]
+    if lintel is not None and cfg.lintels:
+        gaps += _lintel_gaps(lintel, occ, free, res, cfg, gaps)
     # a doorway's jambs are walls: continue both along the line through what is not free space
     # (the wall beside a door may be hidden by furniture on both of its sides)
     for axis, r0, r1, c0, c1 in gaps:
@@ -650,13 +708,17 @@ def segment_regions(occupancy: OccupancyMap, config: RoomSegConfig | None = None
     angle = dominant_angle(grid == OCCUPIED) if cfg.manhattan else 0.0
     rotated = abs(angle) > np.deg2rad(1.0)
     frame = None
+    overhead = getattr(occupancy, "overhead", None)
+    lintel = None if overhead is None or overhead.shape != grid.shape else overhead >= cfg.lintel_min_hits
     if rotated:
         angle = _refine_angle(grid == OCCUPIED, angle)
         frame = _Frame(grid.shape, angle)
         work = frame.to_work(grid, cval=-1).astype(np.int8)
+        if lintel is not None:
+            lintel = frame.to_work(lintel.astype(np.uint8), cval=0) > 0
     else:
         angle, work = 0.0, grid
-    labels_w, walls_w, gaps = _segment_aligned(work, res, cfg)
+    labels_w, walls_w, gaps = _segment_aligned(work, res, cfg, lintel)
     if rotated:
         labels = frame.to_orig(labels_w, 0)
         walls = frame.to_orig(walls_w.astype(np.uint8), 0) > 0
