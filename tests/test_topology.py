@@ -275,3 +275,16 @@ def test_a_door_filling_a_whole_wall_is_found_by_its_lintel():
 
     plain = build_topology(occ, config=TopologyConfig(segmentation=replace(RoomSegConfig(), lintels=False)))
     assert len(plain.region_ids) == 1
+
+
+def test_benchmark_runs_and_writes_its_figures(tmp_path):
+    import json
+
+    from lognav.bench.topology import run
+
+    figures = run(out_dir=tmp_path, seeds=[TUNE_HOUSE_SEEDS[0]], n_procthor=0, source="scan", n_poses=20,
+                  width=160, height=120, progress=False)
+    written = json.loads((tmp_path / "topology.json").read_text())
+    assert written["procedural_room_precision"] == figures["procedural_room_precision"]
+    assert 0.0 <= figures["room_type_accuracy_oracle_objects"] <= 1.0
+    assert "room_type_accuracy_no_objects" in figures and written["houses"][0]["house"].startswith("procedural_")

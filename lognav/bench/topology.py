@@ -400,13 +400,15 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
         row = {"set": set_name, "house": name, "n_gt_rooms_as_given": len(scene.rooms),
                "observe_s": round(t_observe, 2), "extract_s": round(t_extract, 3), "observation": info}
         row.update(score_house(graph, scene, occ.shape, occ.origin, occ.resolution))
-        row["no_objects_n_type_correct"] = row.pop("merged_n_type_correct")
+        row["no_objects_n_type_correct"] = row["merged_n_type_correct"]
         graph.assign_room_types(oracle_objects(scene, occ))
         row["oracle_n_type_correct"] = score_house(graph, scene, occ.shape, occ.origin, occ.resolution)["merged_n_type_correct"]
         if tracks is not None:
             graph.assign_room_types(tracks)
             row["image_tower_n_type_correct"] = score_house(graph, scene, occ.shape, occ.origin,
                                                             occ.resolution)["merged_n_type_correct"]
+        # the headline typing: the image tower's where it ran, else the oracle's
+        row["merged_n_type_correct"] = row.get("image_tower_n_type_correct", row["oracle_n_type_correct"])
         rows.append(row)
         if graphs_dir is not None:
             graph.metadata.update(house=name, source=source,
