@@ -42,9 +42,11 @@ class QueryConfig:
     """Scores are averaged over neighbours within this radius [m]."""
     min_confidence: float = 0.0
     """Text goals whose best smoothed score is below this are 'not found'."""
-    min_margin: float = -0.05
-    """Text goals whose margin over the best reference caption at ``p_end`` is below this are
-    'not found' (chosen on tuning houses, lognav.seeds)."""
+    min_margin: float = 0.083
+    """Text goals whose margin over the best competing caption at ``p_end`` is below this are
+    'not found'. Chosen by ``lognav bench query --split tune`` on tuning houses 9000-9005
+    (``paper_results/bench/query_tune.json``: the middle of the gap between absent concepts,
+    margin <= -0.06, and correctly localised goals, >= 0.22; balanced accuracy 1.0)."""
     reference_captions: tuple = ()
     """The reference vocabulary; empty = "a {c}" for the package's object categories, a wall, a floor."""
     paraphrase_similarity: float = 0.7
