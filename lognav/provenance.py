@@ -26,6 +26,10 @@ def git_commit() -> str:
         return "unknown"
 
 
+_COMMIT_AT_START = git_commit()
+"""The commit when this process loaded lognav: the code a long run actually ran."""
+
+
 def machine() -> dict:
     """What ran it: CPU count, platform, Python and key library versions."""
     info = {"platform": platform.platform(), "python": platform.python_version(), "cpus": os.cpu_count(),
@@ -39,9 +43,16 @@ def machine() -> dict:
 
 
 def provenance(config: dict | None = None, seeds=None, durations: dict | None = None) -> dict:
-    """A provenance record to store beside a result."""
+    """A provenance record to store beside a result.
+
+    ``git_commit`` is the commit when the process started (the code that ran); when the tree has
+    changed by the time the result is written, ``git_commit_at_write`` says so.
+    """
+    now = git_commit()
+    extra = {} if now == _COMMIT_AT_START else {"git_commit_at_write": now}
     return {
-        "git_commit": git_commit(),
+        "git_commit": _COMMIT_AT_START,
+        **extra,
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "machine": machine(),
         "config": config or {},
