@@ -25,6 +25,7 @@ BENCHMARKS = {
     "query": "lognav.bench.query",
     "encoders": "lognav.bench.encoders",
     "exploration": "lognav.bench.exploration",
+    "field_tuning": "lognav.bench.field_tuning",
 }
 
 

@@ -24,6 +24,10 @@ FIELD_CONFIGS = {
     "paper_size": replace(FieldConfig(), levels=18, features_per_level=8, log2_table_size=20, scale=2.0,
                           hidden=600, lr=1e-4, steps=20_000, max_seconds=3_600.0),
     "tiny": replace(FieldConfig(), levels=8, log2_table_size=12, hidden=64, steps=60, batch_size=1024),
+    # the training choices compared by ``lognav bench field_tuning`` on tuning houses
+    "uniform_sampling": replace(FieldConfig(), balance=0.0),
+    "grid_lr_1e-3": replace(FieldConfig(), grid_lr=1e-3),
+    "uniform_grid_lr_1e-3": replace(FieldConfig(), balance=0.0, grid_lr=1e-3),
 }
 """Neural field variants."""
 
