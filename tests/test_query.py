@@ -76,3 +76,11 @@ def test_empty_and_malformed_goals_are_rejected(two_objects):
         query.text("  ")
     with pytest.raises(QueryError, match="uint8"):
         query.image(np.zeros((4, 4), np.float32))
+
+
+def test_reference_scores_are_the_smoothed_caption_scores(two_objects):
+    query, _ = two_objects
+    dense = sum(w * query._smooth(query.embeddings[h] @ query._reference.T) for h, w in query.config.text_weights)
+    dense /= sum(w for _, w in query.config.text_weights)
+    for index in (0, 150, 399):
+        assert np.allclose(query.reference_scores(index), dense[index], atol=1e-5)

@@ -134,12 +134,11 @@ class GoalQuery:
 
     def reference_scores(self, index: int) -> np.ndarray:
         """(k,) float: the smoothed text score of each reference caption at point ``index`` of P*."""
-        weights = self.config.text_weights
-        row = self._smoother[index]  # (1, n) sparse neighbour weights
+        row = self._smoother[index]  # the point's neighbours and their averaging weights
         total, norm = np.zeros(len(self._reference)), 0.0
-        for head, w in weights:
+        for head, w in self.config.text_weights:
             head = head if head in self.embeddings else "vision"
-            total += w * np.asarray(row @ (self.embeddings[head] @ self._reference.T)).ravel()
+            total += w * (row.data @ (self.embeddings[head][row.indices] @ self._reference.T))
             norm += w
         return total / max(norm, 1e-9)
 
