@@ -27,7 +27,9 @@ Room types
 
 Houses: the ten default procedural evaluation houses (:data:`lognav.seeds.DEFAULT_EVAL_HOUSES`)
 and the ten shipped ProcTHOR houses. The segmentation parameters were chosen on tuning houses
-(:data:`lognav.seeds.TUNE_HOUSE_SEEDS`) only.
+(:data:`lognav.seeds.TUNE_HOUSE_SEEDS`) only. ProcTHOR has no tuning split (the ten houses are all
+the data); the lintel doorway rule was designed after looking at one of them (a door filling a
+whole wall), so the ProcTHOR door figures are optimistic.
 """
 
 from __future__ import annotations
