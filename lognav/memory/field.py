@@ -60,12 +60,16 @@ class FieldConfig:
     lr: float = 1e-3
     """Adam learning rate of the MLP and heads (Topo-Field: 1e-4 on a GPU for many more steps)."""
     grid_lr: float = 1e-2
-    """Adam learning rate of the hash tables (Instant-NGP's value). Chosen on tuning houses
-    9000-9001 over 1e-3: ObjectNav localisation 0.83 -> 1.0 at 400 steps."""
+    """Adam learning rate of the hash tables (Instant-NGP's value)."""
     balance: float = 0.5
     """Batches draw points with probability ``count(target) ** -balance`` of their vision target
-    (0 = uniform); > 0 favours small objects seen in few pixels over walls and floor. 0.5 and 1.0
-    were equal on tuning houses (both far better than 0); 0.5 is the milder."""
+    (0 = uniform); > 0 favours small objects seen in few pixels over walls and floor.
+
+    ``grid_lr`` and ``balance`` were chosen on tuning houses 9000-9001
+    (``lognav bench field_tuning``, ``paper_results/bench/field_tuning.json``): uniform sampling
+    with a 1e-3 table rate (the earlier setting) localises ObjectNav / InstanceNav-text goals at
+    0.83 / 0.42; either change alone gives 1.0 / 0.92, both together too (image goals 0.87 with
+    both, 0.90 with the rate alone). Both are kept as the setting that does not depend on one."""
     weight_decay: float = 0.003
     """Adam weight decay (Topo-Field's value), on the MLP only."""
     batch_size: int = 4096
