@@ -69,7 +69,8 @@ class FieldConfig:
     (``lognav bench field_tuning``, ``paper_results/bench/field_tuning.json``): uniform sampling
     with a 1e-3 table rate (the earlier setting) localises ObjectNav / InstanceNav-text goals at
     0.83 / 0.42; either change alone gives 1.0 / 0.92, both together too (image goals 0.87 with
-    both, 0.90 with the rate alone). Both are kept as the setting that does not depend on one."""
+    both, 0.90 with the rate alone). Both are on by default, the setting first picked on house 9000;
+    the comparison shows it is no better than either change alone."""
     weight_decay: float = 0.003
     """Adam weight decay (Topo-Field's value), on the MLP only."""
     batch_size: int = 4096
