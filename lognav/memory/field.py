@@ -77,7 +77,7 @@ class FieldConfig:
     """Points per step."""
     steps: int = 400
     """Training steps. A fixed count (not a wall-time budget) makes the map, and every table built
-    on it, the same on any machine; 400 steps take 70-80 s on 2 idle cores (``lognav bench mapping``)."""
+    on it, the same on any machine; 400 steps take 60-80 s on 2 idle cores (``lognav bench mapping``)."""
     max_seconds: float | None = None
     """Optional wall-time cap [s]; ``None`` runs all ``steps`` (deterministic). When the cap stops
     training, the log says so (``stopped_by: "time"``)."""
