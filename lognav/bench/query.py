@@ -106,6 +106,8 @@ def run(out_dir="paper_results/bench", houses=None, width: int = 320, height: in
                     for r in d["records"][task]]
     absent_records = [r for d in details.values() for r in d["records"]["absent"]]
     figures["text_correct_but_not_found_rate"] = float(np.mean([not r["found"] for r in text_records if r["correct"]]))
+    image_records = [r for d in details.values() for r in d["records"]["instancenav_image"]]
+    figures["image_correct_but_not_found_rate"] = float(np.mean([not r["found"] for r in image_records if r["correct"]]))
     tuning = None
     if split == "tune":
         from ..eval.localization import choose_threshold

@@ -52,7 +52,9 @@ class QueryConfig:
     paraphrase_similarity: float = 0.7
     """Captions this close (text cosine) to the goal are paraphrases of it, not competitors."""
     min_confidence_image: float = 0.3
-    """The same for image goals."""
+    """Image goals whose best smoothed score is below this are 'not found'. Not tuned (no absent
+    image goals are benchmarked); ``lognav bench query`` reports how many correct image answers it
+    rejects (``image_correct_but_not_found_rate``)."""
     snap_radius: float = 1.0
     """A 3D point goal is snapped to a traversable cell at most this far away [m]."""
 
