@@ -3,6 +3,7 @@
 #   make paper      mapping + navigation demo and the paper tables on the default scenes
 #   make test       the test suite (pytest, 2 workers)
 #   make bench      rendering benchmark
+#   make lab        JupyterLab on 127.0.0.1 in notebooks/, with the lognav kernel (prints a token URL)
 #   make env        only build/confirm the environment (.venv from environment.lock)
 #   make clean-env  delete .venv
 #
@@ -23,10 +24,10 @@ export OMP_WAIT_POLICY := PASSIVE
 export HF_HUB_OFFLINE := 1
 export TRANSFORMERS_OFFLINE := 1
 
-.PHONY: help paper test bench env env-browser clean-env check-cli
+.PHONY: help paper test bench lab env env-browser clean-env check-cli
 
 help:
-	@sed -n '3,7p' Makefile | sed 's/^# \{0,1\}//'
+	@sed -n '3,8p' Makefile | sed 's/^# \{0,1\}//'
 
 env:
 	@scripts/bootstrap.sh
@@ -42,10 +43,19 @@ check-cli: env
 	  || { echo "make: the lognav CLI (lognav/cli.py with main(), entry point lognav.cli:main) is not there yet." >&2; exit 1; }
 
 paper: check-cli
-	$(VENV)/bin/lognav paper
+	$(VENV)/bin/lognav paper $(PAPER_ARGS)
 
 bench: check-cli
 	$(VENV)/bin/lognav bench render
+
+# Loopback only, with a fresh random token (JupyterLab prints the URL); LAB_PORT=8888 by default,
+# and the next free port if that one is taken.
+LAB_PORT ?= 8888
+lab: env
+	$(VENV)/bin/jupyter lab --no-browser --ServerApp.ip=127.0.0.1 --ServerApp.port=$(LAB_PORT) \
+	  --ServerApp.root_dir=notebooks --MappingKernelManager.default_kernel_name=lognav \
+	  --IdentityProvider.token=$$($(PY) -c 'import secrets; print(secrets.token_hex(24))') \
+	  $$([ "$$(id -u)" = 0 ] && echo --allow-root)
 
 test: env-browser
 	$(PY) -m pytest -q -n 2 tests

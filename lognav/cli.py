@@ -2,8 +2,8 @@
 
 Sub-commands::
 
-    lognav paper                      run every notebook headless and the benchmarks -> paper_results/
-    lognav bench NAME                 a benchmark -> paper_results/bench/NAME.json  (NAME: render)
+    lognav paper                      every notebook and benchmark -> paper_results/, then whether it reproduced
+    lognav bench NAME                 a benchmark -> paper_results/bench/NAME.json (`lognav bench -h` lists them)
     lognav scene generate SEED OUT    a procedural house as scene JSON (+ --mesh FILE.glb|.ply)
     lognav scene procthor FILE OUT    import a ProcTHOR house JSON as a lognav scene
     lognav episodes SCENE TASK N OUT  sample a seeded episode set (SCENE: a scene JSON)
@@ -18,50 +18,37 @@ from pathlib import Path
 
 from .errors import LognavError
 
-BENCHMARKS = {
-    "render": "lognav.bench.render",
-    "topology": "lognav.bench.topology",
-    "mapping": "lognav.bench.mapping",
-    "query": "lognav.bench.query",
-    "encoders": "lognav.bench.encoders",
-    "exploration": "lognav.bench.exploration",
-    "field_tuning": "lognav.bench.field_tuning",
-}
-
-
 def _bench(args) -> int:
-    import importlib
+    from .bench import BENCHMARKS
 
-    if args.name not in BENCHMARKS:
-        print(f"unknown benchmark {args.name!r}; available: {', '.join(sorted(BENCHMARKS))}", file=sys.stderr)
+    name = "query_tune" if args.name == "query" and args.split == "tune" else args.name
+    if name not in BENCHMARKS:
+        print(f"unknown benchmark {args.name!r}; available: {', '.join(BENCHMARKS)}", file=sys.stderr)
         return 2
-    module = importlib.import_module(BENCHMARKS[args.name])
-    kwargs = {"out_dir": args.out_dir}
+    spec = BENCHMARKS[name]
+    overrides = {}
     if args.frames:
-        if args.name != "render":
+        if name != "render":
             print("--frames applies to the render benchmark only", file=sys.stderr)
             return 2
-        kwargs["n_frames"] = args.frames
-    if args.split:
-        if args.name != "query":
-            print("--split applies to the query benchmark only", file=sys.stderr)
-            return 2
-        kwargs["split"] = args.split
+        overrides["n_frames"] = args.frames
+    if args.split and spec.module != "lognav.bench.query":
+        print("--split applies to the query benchmark only", file=sys.stderr)
+        return 2
     if args.houses:
-        if args.name != "query":
+        if spec.module != "lognav.bench.query":
             print("--houses applies to the query benchmark only", file=sys.stderr)
             return 2
         from .bench.query import TUNE_HOUSES
         from .seeds import DEFAULT_EVAL_HOUSES
 
-        kwargs["houses"] = list(TUNE_HOUSES if args.split == "tune" else DEFAULT_EVAL_HOUSES)[: args.houses]
-    figures = module.run(**kwargs)
+        overrides["houses"] = list(TUNE_HOUSES if name == "query_tune" else DEFAULT_EVAL_HOUSES)[: args.houses]
+    figures = spec.run(args.out_dir, quick=args.quick, **overrides)
     flat = {k: v for k, v in figures.items() if not isinstance(v, (dict, list))}
     width = max(len(k) for k in flat)
     for key, value in flat.items():
         print(f"{key:<{width}}  {value}")
-    name = args.name + ("_tune" if getattr(args, "split", None) == "tune" else "")
-    print(f"-> {Path(args.out_dir) / (name + '.json')}")
+    print(f"-> {Path(args.out_dir) / spec.output_name}")
     return 0
 
 
@@ -101,10 +88,21 @@ def _paper(args) -> int:
     from .paper import run_paper
 
     t0 = time.perf_counter()
-    summary = run_paper(out_dir=args.out_dir, quick=args.quick)
+    result = run_paper(out_dir=args.out_dir, quick=args.quick, force=args.force)
     print(f"paper results in {args.out_dir} ({time.perf_counter() - t0:.0f} s)")
-    for name, status in summary.items():
+    for name, status in result["summary"].items():
         print(f"  {name}: {status}")
+    report = result["reproduction"]
+    for row in report["figures"]:
+        if row["verdict"] not in ("same",):
+            print(f"  {row['step']}: {row['figure']}: committed {row['committed']}, this run {row['this_run']}: "
+                  f"{row['verdict']}")
+    if report["figures"]:
+        print(f"reproduction: {report['verdict']} ({report['n_same']} same, {report['n_within_tolerance']} within "
+              f"tolerance, {report['n_not_reproduced']} not reproduced, {report['n_timings']} timings not judged) "
+              f"-> {Path(args.out_dir) / 'reproduction.md'}")
+    else:
+        print(f"reproduction: {report['verdict']}")
     return 0
 
 
@@ -115,10 +113,16 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("paper", help="regenerate paper_results/ headless")
     p.add_argument("--out-dir", default="paper_results")
     p.add_argument("--quick", action="store_true", help="small parameters (a smoke run)")
+    p.add_argument("--force", action="store_true", help="rerun every step, even those whose content key is unchanged")
     p.set_defaults(func=_paper)
 
-    p = sub.add_parser("bench", help="run a benchmark")
-    p.add_argument("name", help=f"one of: {', '.join(sorted(BENCHMARKS))}")
+    from .bench import BENCHMARKS
+
+    p = sub.add_parser("bench", help="run a benchmark", formatter_class=argparse.RawDescriptionHelpFormatter,
+                       description="benchmarks (each writes paper_results/bench/NAME.json):\n" + "\n".join(
+                           f"  {spec.name:<13} {spec.summary}" for spec in BENCHMARKS.values()))
+    p.add_argument("name", help=f"one of: {', '.join(BENCHMARKS)}")
+    p.add_argument("--quick", action="store_true", help="the benchmark's small parameters (a smoke run)")
     p.add_argument("--out-dir", default="paper_results/bench")
     p.add_argument("--frames", type=int, default=None, help="frames per measurement (render)")
     p.add_argument("--houses", type=int, default=None, help="use the first N houses of the split (query)")

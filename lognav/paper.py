@@ -1,28 +1,85 @@
-"""``lognav paper``: regenerate ``paper_results/`` headless.
+"""``lognav paper``: regenerate ``paper_results/`` headless and say whether it reproduced.
 
-Runs every numbered notebook in ``notebooks/`` with papermill (each writes its own artifacts
-under ``paper_results/``), then the benchmarks. A notebook whose executed copy is newer than both
-the notebook and the library is skipped, so an interrupted run resumes where it stopped.
+Runs every numbered notebook in ``notebooks/`` with papermill (each writes its own artifacts under
+``paper_results/``), then every registered benchmark (:data:`lognav.bench.BENCHMARKS`), then
+compares each benchmark's headline figures with the committed ones and writes
+``paper_results/reproduction.json`` and ``.md``.
+
+Skipping is decided by a *content key* per step: the sha256 of the step's notebook or benchmark
+parameters, the notebook file, the library's source, ``data/``, ``environment.lock``,
+``pyproject.toml`` and the machine's architecture. A finished step records its key under
+``.cache/paper/``; a later run skips it only while the key is the same and its outputs exist, so an
+interrupted run resumes where it stopped and any change reruns what it can affect. File times
+play no part (after ``git clone`` they are checkout times). ``force=True`` reruns everything.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
+import platform
+import subprocess
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
-from .provenance import REPO_ROOT, provenance, write_json
+from .bench import BENCHMARKS, Figure
+from .provenance import REPO_ROOT, git_commit, provenance, write_json
 
 KERNEL = "lognav"
 QUICK_PARAMETERS = {
     "00_scenes": {"width": 160, "height": 120},
     "01_scene_representation": {"n_rooms": 4, "width": 160, "height": 120, "field_steps": 40},
 }
-"""Small parameters per notebook for ``--quick`` runs (the tests use the same)."""
+"""Small parameters per notebook for ``--quick`` runs and the tests (tests/test_notebooks.py)."""
+
+CACHE_DIR = REPO_ROOT / ".cache" / "paper"
+"""Where finished steps record their content keys."""
+SOURCE_GLOBS = ("lognav/**/*.py", "data/**/*", "environment.lock", "pyproject.toml")
+"""Files whose content every step's key includes (relative to the repository)."""
+
+
+@dataclass(frozen=True)
+class Step:
+    """One unit of ``lognav paper``: a notebook or a benchmark."""
+
+    name: str
+    """Shown in the summary (``notebook 00_scenes``, ``bench query``)."""
+    outputs: tuple[str, ...]
+    """Files it writes, relative to the output folder; all must exist for a skip."""
+    key_parts: dict
+    """What the content key hashes besides the shared source digest (parameters, file digests)."""
+    action: Callable[[Path], object]
+    """Runs the step; gets the output folder."""
+    headline: tuple[Figure, ...] = ()
+    """Figures of ``outputs[0]`` (a JSON) to compare with the committed run."""
+
+
+def _sha256_file(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def source_digest(root: Path = REPO_ROOT) -> str:
+    """sha256 over the library, its data, the lock and the machine's architecture."""
+    h = hashlib.sha256(platform.machine().encode())
+    files = sorted({p for pattern in SOURCE_GLOBS for p in root.glob(pattern) if p.is_file()})
+    for path in files:
+        if "__pycache__" in path.parts:
+            continue
+        h.update(str(path.relative_to(root)).encode())
+        h.update(_sha256_file(path).encode())
+    return h.hexdigest()
+
+
+def step_key(step: Step, digest: str) -> str:
+    """The content key of ``step``: any change to what it reads changes it."""
+    payload = json.dumps({"step": step.name, "parts": step.key_parts, "source": digest}, sort_keys=True, default=str)
+    return hashlib.sha256(payload.encode()).hexdigest()
 
 
 def ensure_kernel(name: str = KERNEL) -> None:
     """Register this interpreter's Jupyter kernel under ``name`` if it is missing."""
-    import subprocess
     import sys
 
     from jupyter_client.kernelspec import KernelSpecManager
@@ -32,41 +89,221 @@ def ensure_kernel(name: str = KERNEL) -> None:
                         "--display-name", "Python (lognav)"], check=True, capture_output=True)
 
 
-def _library_mtime() -> float:
-    return max(p.stat().st_mtime for p in (REPO_ROOT / "lognav").rglob("*.py"))
+def _notebook_action(notebook: Path, params: dict):
+    def run(out_dir: Path) -> None:
+        import papermill as pm
+
+        ensure_kernel()
+        target = out_dir / "notebooks" / notebook.name
+        target.parent.mkdir(parents=True, exist_ok=True)
+        tmp = target.with_suffix(".partial.ipynb")
+        pm.execute_notebook(str(notebook), str(tmp), parameters={**params, "out_dir": str(out_dir.resolve())},
+                            kernel_name=KERNEL, progress_bar=False, cwd=str(REPO_ROOT))
+        tmp.replace(target)  # only a finished notebook counts as an output
+    return run
 
 
-def run_paper(out_dir="paper_results", quick: bool = False, notebooks_dir=None) -> dict:
-    """Execute all notebooks and benchmarks; returns ``{name: status}``."""
-    import papermill as pm
+def _notebook_outputs(notebook: Path) -> tuple[str, ...]:
+    return (f"notebooks/{notebook.name}",)
+
+
+def paper_steps(quick: bool = False, notebooks_dir=None, benchmarks=None) -> list[Step]:
+    """Every step of ``lognav paper``: the numbered notebooks, then the registered benchmarks."""
+    notebooks_dir = Path(notebooks_dir or REPO_ROOT / "notebooks")
+    steps = []
+    for nb in sorted(notebooks_dir.glob("[0-9][0-9]_*.ipynb")):
+        params = dict(QUICK_PARAMETERS.get(nb.stem, {})) if quick else {}
+        steps.append(Step(f"notebook {nb.stem}", _notebook_outputs(nb),
+                          {"notebook": _sha256_file(nb), "parameters": params}, _notebook_action(nb, params)))
+    for spec in (benchmarks or BENCHMARKS).values():
+        params = {**spec.params, **(spec.quick if quick else {})}
+        steps.append(Step(f"bench {spec.name}", (f"bench/{spec.output_name}",), {"parameters": params},
+                          lambda out_dir, spec=spec: spec.run(out_dir / "bench", quick=quick),
+                          spec.headline))
+    return steps
+
+
+# ---------------------------------------------------------------------------------------------
+# Reproduction report
+# ---------------------------------------------------------------------------------------------
+
+def lookup(data: dict, dotted_key: str):
+    """``data["a"]["b"]`` for ``"a.b"``; None where a part is missing (keys may hold dots)."""
+    if dotted_key in data:
+        return data[dotted_key]
+    head, _, rest = dotted_key.partition(".")
+    if rest and isinstance(data.get(head), dict):
+        return lookup(data[head], rest)
+    return None
+
+
+def verdict(figure: Figure, committed, reproduced) -> str:
+    """same / within tolerance / differs; timings are shown, never judged."""
+    if committed is None:
+        return "new (not in the committed run)"
+    if reproduced is None:
+        return "missing from this run"
+    if figure.timing:
+        return "timing (machine-dependent, not judged)"
+    diff = abs(float(reproduced) - float(committed))
+    if diff <= 1e-12:
+        return "same"
+    return "within tolerance" if diff <= figure.tolerance + 1e-12 else "differs"
+
+
+JUDGED_OK = ("same", "within tolerance")
+
+
+def committed_json(relative_path: str, reference_dir: Path):
+    """A result file as committed: ``git show HEAD:...`` inside the repository, else the file."""
+    reference_dir = Path(reference_dir).resolve()
+    path = reference_dir / relative_path
+    try:
+        rel = path.relative_to(REPO_ROOT)
+        out = subprocess.run(["git", "show", f"HEAD:{rel.as_posix()}"], cwd=REPO_ROOT, capture_output=True,
+                             text=True, timeout=30)
+        if out.returncode == 0:
+            return json.loads(out.stdout)
+    except (ValueError, OSError, subprocess.SubprocessError, json.JSONDecodeError):
+        pass
+    try:
+        return json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError):
+        return None
+
+
+def snapshot_committed(steps: list[Step], reference_dir: Path) -> dict:
+    """``{step name: committed JSON or None}`` for the steps with headline figures (read before running)."""
+    return {s.name: committed_json(s.outputs[0], reference_dir) for s in steps if s.headline}
+
+
+def reproduction_report(steps: list[Step], committed: dict, out_dir: Path) -> dict:
+    """Each headline figure beside the committed one, with its tolerance and verdict."""
+    rows = []
+    for step in steps:
+        if not step.headline:
+            continue
+        try:
+            new = json.loads((out_dir / step.outputs[0]).read_text())
+        except (OSError, json.JSONDecodeError):
+            new = None
+        old = committed.get(step.name)
+        old_commit = lookup(old, "provenance.git_commit") if old else None
+        for fig in step.headline:
+            a = lookup(old, fig.key) if old else None
+            b = lookup(new, fig.key) if new else None
+            rows.append({"step": step.name, "figure": fig.key, "committed": a, "this_run": b,
+                         "tolerance": None if fig.timing else fig.tolerance, "verdict": verdict(fig, a, b),
+                         "committed_at": old_commit})
+    judged = [r for r in rows if not r["verdict"].startswith("timing")]
+    bad = [r for r in judged if r["verdict"] not in JUDGED_OK]
+    return {"verdict": "reproduced" if rows and not bad else "not reproduced",
+            "n_figures": len(rows), "n_judged": len(judged), "n_same": sum(r["verdict"] == "same" for r in rows),
+            "n_within_tolerance": sum(r["verdict"] == "within tolerance" for r in rows),
+            "n_not_reproduced": len(bad), "n_timings": len(rows) - len(judged), "figures": rows}
+
+
+def _fmt(value) -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    return str(value)
+
+
+def report_markdown(report: dict, machine: str) -> str:
+    lines = [f"# Reproduction: {report['verdict']}", "",
+             f"This run ({machine}) against the committed results: {report['n_same']} figures the same, "
+             f"{report['n_within_tolerance']} within tolerance, {report['n_not_reproduced']} not reproduced, "
+             f"{report['n_timings']} timings shown but not judged (they depend on the machine).", "",
+             "| step | figure | committed | this run | tolerance | verdict |", "|---|---|---|---|---|---|"]
+    for r in report["figures"]:
+        lines.append(f"| {r['step']} | `{r['figure']}` | {_fmt(r['committed'])} | {_fmt(r['this_run'])} | "
+                     f"{_fmt(r['tolerance'])} | {r['verdict']} |")
+    return "\n".join(lines) + "\n"
+
+
+# ---------------------------------------------------------------------------------------------
+# The run
+# ---------------------------------------------------------------------------------------------
+
+def _cache_file(cache_dir: Path, out_dir: Path, step: Step) -> Path:
+    folder = hashlib.sha256(str(out_dir.resolve()).encode()).hexdigest()[:12]
+    return cache_dir / folder / (step.name.replace(" ", "_").replace("/", "_") + ".json")
+
+
+def _is_done(record_path: Path, key: str, out_dir: Path, step: Step) -> bool:
+    try:
+        record = json.loads(record_path.read_text())
+    except (OSError, json.JSONDecodeError):
+        return False
+    return record.get("key") == key and all((out_dir / o).is_file() for o in step.outputs)
+
+
+def run_paper(out_dir="paper_results", quick: bool = False, force: bool = False, notebooks_dir=None,
+              steps: list[Step] | None = None, cache_dir=None, reference_dir=None, progress: bool = True) -> dict:
+    """Run every step whose content key changed; then the reproduction report.
+
+    Parameters
+    ----------
+    out_dir : path
+        Results folder (``paper_results``).
+    quick : bool
+        Small parameters everywhere (a smoke run); the report then says "not compared".
+    force : bool
+        Rerun every step even if its content key is unchanged.
+    steps : list of Step, optional
+        Instead of :func:`paper_steps` (tests).
+    cache_dir : path, optional
+        Where content keys are recorded (default ``.cache/paper``).
+    reference_dir : path, optional
+        Where the committed results live (default: ``out_dir``; read from git HEAD when inside
+        the repository, so a resumed run still compares with the commit, not its own output).
+
+    Returns
+    -------
+    dict
+        ``{"summary": {step name: status}, "reproduction": report}``.
+    """
+    from tqdm.auto import tqdm
 
     out_dir = Path(out_dir)
-    executed_dir = out_dir / "notebooks"
-    executed_dir.mkdir(parents=True, exist_ok=True)
-    notebooks_dir = Path(notebooks_dir or REPO_ROOT / "notebooks")
-    ensure_kernel()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    cache_dir = Path(cache_dir or CACHE_DIR)
+    steps = steps if steps is not None else paper_steps(quick, notebooks_dir)
+    committed = {} if quick else snapshot_committed(steps, Path(reference_dir or out_dir))
+    commit = git_commit()
+    if commit.endswith("-dirty"):
+        print("lognav paper: the tree has uncommitted changes; results are stamped "
+              f"{commit}: commit first if they are to be committed")
+    digest = source_digest()
     summary, durations = {}, {}
-    newest_code = _library_mtime()
-    for nb in sorted(notebooks_dir.glob("[0-9][0-9]_*.ipynb")):
-        target = executed_dir / nb.name
-        if target.exists() and target.stat().st_mtime > max(nb.stat().st_mtime, newest_code) and not quick:
-            summary[nb.stem] = "up to date (skipped)"
+    for step in tqdm(steps, desc="lognav paper", unit="step", disable=not progress):
+        key = step_key(step, digest)
+        record = _cache_file(cache_dir, out_dir, step)
+        if not force and _is_done(record, key, out_dir, step):
+            summary[step.name] = "up to date (same content key, skipped)"
             continue
-        params = {"out_dir": str(out_dir.resolve())}
-        if quick:
-            params.update(QUICK_PARAMETERS.get(nb.stem, {}))
         t0 = time.perf_counter()
-        tmp = target.with_suffix(".partial.ipynb")
-        pm.execute_notebook(str(nb), str(tmp), parameters=params, kernel_name=KERNEL, progress_bar=True,
-                            cwd=str(REPO_ROOT))
-        tmp.replace(target)
-        durations[nb.stem] = round(time.perf_counter() - t0, 1)
-        summary[nb.stem] = f"ran in {durations[nb.stem]} s"
-    from .bench import render
+        step.action(out_dir)
+        durations[step.name] = round(time.perf_counter() - t0, 1)
+        missing = [o for o in step.outputs if not (out_dir / o).is_file()]
+        if missing:
+            raise RuntimeError(f"{step.name} finished but did not write {missing} under {out_dir}")
+        write_json(record, {"key": key, "step": step.name, "duration_s": durations[step.name],
+                            "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "outputs": list(step.outputs)})
+        summary[step.name] = f"ran in {durations[step.name]} s"
 
-    t0 = time.perf_counter()
-    render.run(out_dir=out_dir / "bench", n_frames=10 if quick else 30)
-    durations["bench_render"] = round(time.perf_counter() - t0, 1)
-    summary["bench render"] = f"ran in {durations['bench_render']} s"
-    write_json(out_dir / "paper_run.json", {"summary": summary, "provenance": provenance({"quick": quick}, durations=durations)})
-    return summary
+    machine = f"{platform.machine()}, {platform.python_version()}"
+    if quick:
+        report = {"verdict": "not compared (quick parameters)", "figures": []}
+    else:
+        report = reproduction_report(steps, committed, out_dir)
+        write_json(out_dir / "reproduction.json", {**report, "provenance": provenance({"quick": quick})})
+        from .scenes.model import atomic_write_text
+
+        atomic_write_text(out_dir / "reproduction.md", report_markdown(report, machine))
+    write_json(out_dir / "paper_run.json", {"summary": summary, "reproduction": report.get("verdict"),
+                                            "provenance": provenance({"quick": quick, "force": force},
+                                                                     durations=durations)})
+    return {"summary": summary, "reproduction": report}

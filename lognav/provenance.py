@@ -15,11 +15,15 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 
 
 def git_commit() -> str:
-    """The repository's HEAD commit (with ``-dirty`` if the tree has changes), or 'unknown'."""
+    """The repository's HEAD commit (``-dirty`` if tracked code has changes), or 'unknown'.
+
+    Changes under ``paper_results/`` do not count: a run rewrites them as it goes, and they are
+    what the code produced, not the code.
+    """
     try:
         commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=REPO_ROOT, capture_output=True, text=True,
                                 timeout=10).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=REPO_ROOT,
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", ".", ":(exclude)paper_results"], cwd=REPO_ROOT,
                                capture_output=True, text=True, timeout=10).stdout.strip()
         return (commit + ("-dirty" if dirty else "")) if commit else "unknown"
     except (OSError, subprocess.SubprocessError):
@@ -32,7 +36,7 @@ _COMMIT_AT_START = git_commit()
 
 def machine() -> dict:
     """What ran it: CPU count, platform, Python and key library versions."""
-    info = {"platform": platform.platform(), "python": platform.python_version(), "cpus": os.cpu_count(),
+    info = {"architecture": platform.machine(), "platform": platform.platform(), "python": platform.python_version(), "cpus": os.cpu_count(),
             "processor": platform.processor()}
     for mod in ("numpy", "open3d", "torch", "pybullet", "trimesh"):
         try:

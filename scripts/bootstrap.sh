@@ -5,18 +5,24 @@
 #   scripts/bootstrap.sh --with-browser  # plus Debian chromium, for `make test`
 #
 # What it does, in order:
-#   1. checks the system side: python3 is 3.11 with venv support, and the Debian packages the
-#      environment needs (libusb-1.0-0 for open3d; chromium with --with-browser). Missing ones are
-#      installed with apt-get when we are root (or have passwordless sudo); otherwise it stops and
-#      prints the exact command to run.
+#   1. checks the system side: the machine is x86_64 or aarch64, python3 is 3.11 with venv
+#      support, and the Debian packages the environment needs (libusb-1.0-0 for open3d;
+#      libgfortran5 on aarch64, where open3d 0.20.0 links it; chromium with --with-browser).
+#      Missing ones are installed with apt-get when we are root (or have passwordless sudo);
+#      otherwise it stops and prints the exact command to run.
 #   2. creates .venv (python3 -m venv) and installs the lock with --no-deps, then the project in
 #      editable mode with --no-deps --no-build-isolation: nothing unpinned can sneak in.
-#   3. `pip check`, an import smoke test, and registers the venv's Jupyter kernel "lognav" so that
+#   3. `pip check`, an import smoke test (each native package in a fresh interpreter of its own,
+#      so an import-order accident cannot hide a missing library), and registers the venv's Jupyter kernel "lognav" so that
 #      papermill can run the notebooks with `-k lognav`.
 #   4. writes .venv/.lognav-stamp with the sha256 of environment.lock and pyproject.toml.
 # Idempotent: with an unchanged lock and pyproject.toml, step 2-4 are skipped (well under a
 # second). A changed lock rebuilds .venv from scratch (so removed packages do not linger); a
 # changed pyproject.toml alone only reinstalls the project itself.
+#
+# First build: ~3 min on x86_64 (all wheels); ~7 min on aarch64, where pybullet has no wheel and
+# pip builds it from source (~4 min on 2 cores) -- pip keeps that wheel in its cache
+# (`pip cache dir`, usually ~/.cache/pip/wheels), so later rebuilds take it from there.
 #
 # Environment knobs: PYTHON (default python3), VENV (default <repo>/.venv).
 set -euo pipefail
@@ -38,7 +44,7 @@ WITH_BROWSER=0
 for arg in "$@"; do
     case "$arg" in
         --with-browser) WITH_BROWSER=1 ;;
-        -h|--help) sed -n '2,21p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+        -h|--help) sed -n '2,28p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
         *) echo "bootstrap: unknown argument '$arg' (try --help)" >&2; exit 2 ;;
     esac
 done
@@ -49,10 +55,17 @@ die() { echo "bootstrap: ERROR: $*" >&2; exit 1; }
 # ---------------------------------------------------------------------------------------------
 # 1. System side
 # ---------------------------------------------------------------------------------------------
+MACHINE="$(uname -m)"
+case "$MACHINE" in
+    x86_64|aarch64) ;;
+    *) die "this machine is '$MACHINE'; lognav supports Debian 12 on x86_64 or aarch64 only (environment.lock has wheels for those two)." ;;
+esac
 command -v "$PYTHON" >/dev/null || die "'$PYTHON' not found; install Python 3.11 (Debian 12: apt-get install python3)."
 PYVER="$("$PYTHON" -c 'import sys; print("%d.%d" % sys.version_info[:2])')"
 [ "$PYVER" = "3.11" ] || die "'$PYTHON' is Python $PYVER; lognav needs 3.11 (pyproject: >=3.11,<3.12). Set PYTHON=/path/to/python3.11."
 
+# ldconfig lives in /sbin, which a normal user's PATH may lack.
+LDCONFIG="$(command -v ldconfig || echo /sbin/ldconfig)"
 # Debian packages still missing, as "package" words; filled in by the checks below.
 MISSING_DEBS=()
 # Debian's own python3 needs python3.11-venv for `python3 -m venv` (ensurepip).
@@ -60,7 +73,12 @@ MISSING_DEBS=()
 # open3d is documented to need libusb-1.0 (DESIGN.md). The open3d-cpu 0.19.0 wheel in the lock
 # happens to import without it, but we keep the requirement: it is tiny and other open3d builds
 # dlopen it.
-ldconfig -p 2>/dev/null | grep -q 'libusb-1\.0\.so' || MISSING_DEBS+=(libusb-1.0-0)
+"$LDCONFIG" -p 2>/dev/null | grep -q 'libusb-1\.0\.so' || MISSING_DEBS+=(libusb-1.0-0)
+# open3d 0.20.0 (the aarch64 build) links libgfortran.so.5; without it `import open3d` fails
+# unless torch (which bundles one) happened to be imported first.
+if [ "$MACHINE" = aarch64 ]; then
+    "$LDCONFIG" -p 2>/dev/null | grep -q 'libgfortran\.so\.5' || MISSING_DEBS+=(libgfortran5)
+fi
 # Headless chromium renders the meshcat page in the browser test; only `make test` needs it.
 if [ "$WITH_BROWSER" = 1 ]; then
     command -v chromium >/dev/null || MISSING_DEBS+=(chromium)
@@ -87,6 +105,7 @@ then re-run this command."
         "${SUDO[@]}" $APT_CMD
     fi
     if [ "$WITH_BROWSER" = 1 ]; then command -v chromium >/dev/null || die "chromium still not on PATH after apt-get"; fi
+    "${SUDO[@]}" "$LDCONFIG" 2>/dev/null || true
 fi
 
 # ---------------------------------------------------------------------------------------------
@@ -100,7 +119,8 @@ venv_ok() { [ -x "$VENV/bin/python" ] && "$VENV/bin/python" -c '' 2>/dev/null; }
 stamp_line() { [ -f "$STAMP" ] && grep "^$1 " "$STAMP" | cut -d' ' -f2; }
 
 if venv_ok && [ "$(cat "$STAMP" 2>/dev/null)" = "$want_stamp" ] \
-        && [ -f "$VENV/share/jupyter/kernels/lognav/kernel.json" ]; then
+        && [ -f "$VENV/share/jupyter/kernels/lognav/kernel.json" ] \
+        && [ -f "$VENV/etc/jupyter/labconfig/page_config.json" ]; then
     say "environment up to date ($VENV)"
     exit 0
 fi
@@ -125,6 +145,9 @@ else
         "${pip[@]}" install -q --upgrade 'pip>=23.2'
     fi
     say "installing environment.lock (--no-deps; all pins are in the lock)"
+    if [ "$MACHINE" = aarch64 ]; then
+        say "aarch64: pybullet has no wheel and builds from source the first time (~4 min on 2 cores; pip caches the wheel in $("${pip[@]}" cache dir 2>/dev/null || echo '~/.cache/pip')/wheels)"
+    fi
     # (sed drops a harmless warning that this machine's pip config repeats once per package.)
     "${pip[@]}" install --no-deps --progress-bar off -r "$LOCK" 2>&1 \
         | sed '/is ignored: it is neither a file nor a directory/d'
@@ -142,19 +165,37 @@ say "installing lognav (editable, --no-deps --no-build-isolation)"
 say "pip check"
 "${pip[@]}" check || die "pip check failed: environment.lock is incomplete or inconsistent with pyproject.toml (add the missing pins to environment.lock)."
 
-# Import the heavy native third-party pieces once, so a missing system library shows up here
-# with a clear message rather than in the middle of a test run. (lognav itself is left to the
-# tests: work-in-progress code must not make the environment look broken.)
-"$VENV/bin/python" - <<'EOF' || die "import smoke test failed (see above). If it mentions libusb-1.0.so.0: apt-get install -y --no-install-recommends libusb-1.0-0"
-import torch, open3d, pybullet, meshcat  # noqa: F401
-assert torch.__version__.startswith("2.13.0"), torch.__version__
-assert open3d.__version__ == "0.19.0", open3d.__version__
-EOF
+# Import each heavy native third-party piece in a fresh interpreter of its own, so a missing
+# system library shows up here with a clear message (and one package cannot mask another's
+# missing library: torch bundles a libgfortran that open3d then finds). lognav itself is left
+# to the tests: work-in-progress code must not make the environment look broken.
+case "$MACHINE" in
+    x86_64) OPEN3D_VERSION=0.19.0 ;;
+    aarch64) OPEN3D_VERSION=0.20.0 ;;
+esac
+for check in \
+        "import torch; assert torch.__version__.startswith('2.13.0'), torch.__version__" \
+        "import open3d; assert open3d.__version__ == '$OPEN3D_VERSION', open3d.__version__; import open3d.core" \
+        "import pybullet" "import meshcat" "import scipy.sparse.csgraph" "import skimage.segmentation" \
+        "import shapely" "import zmq" "import jupyterlab"; do
+    "$VENV/bin/python" -c "$check" 2>"$VENV/.smoke-err" || die "import smoke test failed: python -c \"$check\":
+$(tail -3 "$VENV/.smoke-err")
+If it mentions libusb-1.0.so.0: apt-get install -y --no-install-recommends libusb-1.0-0; libgfortran.so.5: apt-get install -y --no-install-recommends libgfortran5"
+done
+rm -f "$VENV/.smoke-err"
 
 # Kernel spec under .venv/share/jupyter/kernels/lognav (found by papermill/jupyter run from the
 # venv). It carries OMP_WAIT_POLICY so notebooks run by hand behave like `make` runs.
 "$VENV/bin/python" -m ipykernel install --sys-prefix --name lognav --display-name "Python (lognav)" \
     --env OMP_WAIT_POLICY PASSIVE --env HF_HUB_OFFLINE 1 --env TRANSFORMERS_OFFLINE 1 >/dev/null
+
+# JupyterLab (`make lab`) for an offline reader: no "build recommended" dialog (dash, an open3d
+# dependency, ships an old-style extension nobody here needs built) and no news or update checks
+# (they would only fail without network).
+mkdir -p "$VENV/etc/jupyter/labconfig" "$VENV/share/jupyter/lab/settings"
+printf '%s\n' '{"buildCheck": false, "buildAvailable": false}' > "$VENV/etc/jupyter/labconfig/page_config.json"
+printf '%s\n' '{"@jupyterlab/apputils-extension:notification": {"fetchNews": "false", "checkForUpdates": false}}' \
+    > "$VENV/share/jupyter/lab/settings/overrides.json"
 
 # ---------------------------------------------------------------------------------------------
 # 4. Stamp (written last: an interrupted run is redone next time)

@@ -8,6 +8,11 @@
 # It freezes every package (setuptools included: the project is built with
 # --no-build-isolation, so the build backend must be pinned too; pip itself is left out), drops
 # the editable lognav, strips torch's "+cpu" local tag, and refuses the known bad combinations.
+# One lock serves x86_64 and aarch64: the only package whose wheel differs by machine is open3d
+# (open3d-cpu 0.19.0 on x86_64; aarch64 has no open3d-cpu, only open3d 0.20.0), so whichever the
+# venv holds is replaced by the pair of pins with environment markers. Both open3d builds need
+# the same packages, so the rest of the freeze is right for either machine; scripts/check_lock.py
+# then proves every pin installs on both (run here when the index can be reached).
 set -euo pipefail
 
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -23,9 +28,14 @@ frozen="$("$VENV/bin/python" -m pip --disable-pip-version-check freeze --all --e
 grep -qx 'torch==2.13.0' <<<"$frozen" || { echo "relock: torch must be 2.13.0 (CPU build)" >&2; exit 1; }
 # torchvision's PyPI build breaks beside this torch.
 if grep -qi '^torchvision==' <<<"$frozen"; then echo "relock: remove torchvision from the venv" >&2; exit 1; fi
-# open3d 0.20.0's ScalableTSDFVolume integrates nothing.
-grep -qx 'open3d-cpu==0.19.0' <<<"$frozen" || { echo "relock: open3d-cpu must be 0.19.0" >&2; exit 1; }
-if grep -qi '^open3d==' <<<"$frozen"; then echo "relock: use open3d-cpu, not open3d" >&2; exit 1; fi
+# open3d: the venv has the build of its own machine; the lock gets the pair (see above).
+case "$(uname -m)" in
+    x86_64) grep -qx 'open3d-cpu==0.19.0' <<<"$frozen" || { echo "relock: on x86_64 the venv must hold open3d-cpu==0.19.0" >&2; exit 1; } ;;
+    aarch64) grep -qx 'open3d==0.20.0' <<<"$frozen" || { echo "relock: on aarch64 the venv must hold open3d==0.20.0" >&2; exit 1; } ;;
+esac
+frozen="$(grep -v -i -e '^open3d==' -e '^open3d-cpu==' <<<"$frozen"
+printf '%s\n' 'open3d-cpu==0.19.0 ; platform_machine == "x86_64"' 'open3d==0.20.0 ; platform_machine == "aarch64"')"
+frozen="$(LC_ALL=C sort -f <<<"$frozen")"
 if grep -qi '^setuptools==' <<<"$frozen"; then :; else echo "relock: setuptools missing from the venv" >&2; exit 1; fi
 
 {
@@ -41,9 +51,13 @@ cat <<'EOF'
 #   * torch==2.13.0 WITHOUT "+cpu": pip then takes the CPU wheel lying on disk (2.13.0+cpu sorts
 #     above 2.13.0); a plain/wider torch pin pulls a multi-GB CUDA build.
 #   * no torchvision (its PyPI build breaks beside this torch).
-#   * open3d-cpu==0.19.0 (0.20.0's ScalableTSDFVolume integrates nothing).
+#   * open3d by machine: open3d-cpu==0.19.0 on x86_64, open3d==0.20.0 on aarch64 (no open3d-cpu
+#     wheel there). The project uses only RaycastingScene, which renders the same in both
+#     (tests/test_render_golden.py); 0.20.0's broken ScalableTSDFVolume is not used.
+#   * pybullet has no aarch64 wheel: pip builds it from source there (~4 min, then cached).
 #   * pytest and pytest-xdist are part of the environment (`make test` runs pytest -n 2).
 EOF
 printf '%s\n' "$frozen"
 } > "$LOCK"
 echo "relock: wrote $(grep -c '^[^#]' "$LOCK") pins to $LOCK"
+"$VENV/bin/python" "$REPO/scripts/check_lock.py" || { rc=$?; [ "$rc" = 3 ] || exit "$rc"; }

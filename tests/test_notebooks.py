@@ -1,7 +1,8 @@
 """Execute every notebook headless with papermill and small parameters; check what it writes.
 
-Each notebook needs an entry in ``NOTEBOOKS``: the small parameters that keep it quick and the files
-it must write into ``out_dir`` (always redirected to the test's temporary folder).
+Each notebook needs small parameters in ``lognav.paper.QUICK_PARAMETERS`` (the same ones
+``lognav paper --quick`` uses) and an entry in ``NOTEBOOKS``: the files it must write into
+``out_dir`` (always redirected to the test's temporary folder).
 """
 
 from __future__ import annotations
@@ -12,12 +13,13 @@ from pathlib import Path
 
 import pytest
 
+from lognav.paper import QUICK_PARAMETERS
+
 REPO = Path(__file__).resolve().parent.parent
 KERNEL = "lognav"
 
 NOTEBOOKS = {
     "00_scenes.ipynb": {
-        "parameters": {"width": 160, "height": 120},
         "outputs": {  # file name -> smallest plausible size [bytes]
             "00_scenes_topdown_procedural.png": 20_000,
             "00_scenes_topdown_procthor.png": 20_000,
@@ -26,7 +28,6 @@ NOTEBOOKS = {
         },
     },
     "01_scene_representation.ipynb": {
-        "parameters": {"n_rooms": 4, "width": 160, "height": 120, "field_steps": 40},
         "outputs": {
             "01_exploration_occupancy.png": 15_000,
             "01_topometric_graph.png": 15_000,
@@ -68,7 +69,9 @@ def kernel():
 
 def test_every_notebook_has_test_parameters():
     missing = sorted(set(ALL) - set(NOTEBOOKS))
-    assert not missing, f"add small parameters and expected outputs for {missing} to NOTEBOOKS in {__file__}"
+    assert not missing, f"add the expected outputs of {missing} to NOTEBOOKS in {__file__}"
+    no_params = sorted(n for n in ALL if Path(n).stem not in QUICK_PARAMETERS)
+    assert not no_params, f"add small parameters for {no_params} to lognav.paper.QUICK_PARAMETERS"
 
 
 @pytest.mark.slow
@@ -82,7 +85,7 @@ def test_notebook_runs(name, kernel, tmp_path):
     spec = NOTEBOOKS[name]
     out_dir = tmp_path / "results"
     executed = tmp_path / name
-    params = {**spec["parameters"], "out_dir": str(out_dir)}
+    params = {**QUICK_PARAMETERS[Path(name).stem], "out_dir": str(out_dir)}
     try:
         pm.execute_notebook(str(REPO / "notebooks" / name), str(executed), parameters=params, kernel_name=kernel,
                             cwd=str(tmp_path), progress_bar=False, log_output=False, execution_timeout=600)

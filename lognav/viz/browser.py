@@ -92,12 +92,21 @@ def screenshot_html(html_path, png_path, width: int = 1024, height: int = 768, t
     html_path = Path(html_path).resolve()
     if not html_path.is_file():
         raise FileNotFoundError(f"no HTML page at {html_path}")
+    return screenshot_url(html_path.as_uri(), png_path, width, height, timeout, virtual_time_ms)
+
+
+def screenshot_url(url: str, png_path, width: int = 1024, height: int = 768, timeout: float = 60,
+                   virtual_time_ms: int = 8000) -> Path:
+    """Load ``url`` (a ``file://`` page or a loopback server) in headless Chromium; save a PNG.
+
+    Parameters and errors as :func:`screenshot_html`.
+    """
     png_path = Path(png_path).resolve()
     png_path.parent.mkdir(parents=True, exist_ok=True)
     exe = find_chromium()
     profile = tempfile.mkdtemp(prefix="lognav-chromium-")
     tmp_png = png_path.with_name(f".{png_path.name}.{os.getpid()}.tmp.png")
-    cmd = chromium_command(html_path.as_uri(), tmp_png, width, height, profile, virtual_time_ms, exe)
+    cmd = chromium_command(url, tmp_png, width, height, profile, virtual_time_ms, exe)
     try:
         proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                 start_new_session=True)
@@ -106,14 +115,14 @@ def screenshot_html(html_path, png_path, width: int = 1024, height: int = 768, t
         except subprocess.TimeoutExpired:
             os.killpg(proc.pid, signal.SIGKILL)  # its own session: Chromium and its helpers only
             proc.communicate()
-            raise RuntimeError(f"chromium did not finish a screenshot of {html_path} within {timeout} s") from None
+            raise RuntimeError(f"chromium did not finish a screenshot of {url} within {timeout} s") from None
         finally:
             if proc.poll() is None:
                 os.killpg(proc.pid, signal.SIGKILL)
                 proc.wait()
         log = out.decode("utf-8", "replace")[-2000:]
         if proc.returncode != 0 or not tmp_png.is_file() or tmp_png.stat().st_size == 0:
-            raise RuntimeError(f"chromium (exit code {proc.returncode}) wrote no screenshot of {html_path}:\n{log}")
+            raise RuntimeError(f"chromium (exit code {proc.returncode}) wrote no screenshot of {url}:\n{log}")
         os.replace(tmp_png, png_path)
     finally:
         shutil.rmtree(profile, ignore_errors=True)

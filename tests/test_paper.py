@@ -1,0 +1,146 @@
+"""``lognav paper``: content-key skipping, resume after an interruption, --force, and the
+reproduction report (on small stand-in steps; the real notebooks run in test_notebooks.py)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from lognav.bench import BENCHMARKS, Figure
+from lognav.paper import (QUICK_PARAMETERS, Step, lookup, paper_steps, reproduction_report, run_paper, step_key,
+                          verdict)
+
+
+class Recorder:
+    """Steps that write a JSON figure and count their runs; one can be made to fail once."""
+
+    def __init__(self, values: dict):
+        self.values, self.runs, self.fail_once = dict(values), [], set()
+
+    def step(self, name: str, tolerance: float = 0.01) -> Step:
+        def action(out_dir: Path):
+            if name in self.fail_once:
+                self.fail_once.discard(name)
+                raise KeyboardInterrupt(f"interrupted in {name}")
+            self.runs.append(name)
+            (out_dir / "bench").mkdir(parents=True, exist_ok=True)
+            (out_dir / "bench" / f"{name}.json").write_text(json.dumps(
+                {"rate": self.values[name], "nested": {"fps": 10.0}, "provenance": {"git_commit": "abc"}}))
+        return Step(f"bench {name}", (f"bench/{name}.json",), {"parameters": {"value": name}}, action,
+                    (Figure("rate", tolerance), Figure("nested.fps", timing=True)))
+
+
+@pytest.fixture
+def folders(tmp_path):
+    return tmp_path / "results", tmp_path / "cache", tmp_path / "committed"
+
+
+def _run(rec, names, folders, **kw):
+    out, cache, ref = folders
+    return run_paper(out_dir=out, steps=[rec.step(n) for n in names], cache_dir=cache, reference_dir=ref,
+                     progress=False, **kw)
+
+
+def test_second_run_skips_by_content_key_and_force_reruns(folders):
+    rec = Recorder({"a": 0.5, "b": 0.7})
+    first = _run(rec, "ab", folders)
+    assert rec.runs == ["a", "b"] and first["summary"]["bench a"].startswith("ran in")
+    second = _run(rec, "ab", folders)
+    assert rec.runs == ["a", "b"], "nothing changed, so nothing reruns"
+    assert second["summary"]["bench b"] == "up to date (same content key, skipped)"
+    _run(rec, "ab", folders, force=True)
+    assert rec.runs == ["a", "b", "a", "b"]
+
+
+def test_a_missing_output_or_a_changed_key_reruns_only_that_step(folders):
+    out, _, _ = folders
+    rec = Recorder({"a": 0.5, "b": 0.7})
+    _run(rec, "ab", folders)
+    (out / "bench" / "b.json").unlink()
+    _run(rec, "ab", folders)
+    assert rec.runs == ["a", "b", "b"]
+    # file times play no part: touching an output does not rerun it
+    (out / "bench" / "a.json").touch()
+    _run(rec, "ab", folders)
+    assert rec.runs == ["a", "b", "b"]
+
+
+def test_the_key_covers_parameters_and_source():
+    rec = Recorder({"a": 0.5})
+    step = rec.step("a")
+    other = Step(step.name, step.outputs, {"parameters": {"value": "changed"}}, step.action)
+    assert step_key(step, "digest1") != step_key(other, "digest1")
+    assert step_key(step, "digest1") != step_key(step, "digest2")
+    assert step_key(step, "digest1") == step_key(rec.step("a"), "digest1")
+
+
+def test_an_interrupted_run_resumes_where_it_stopped(folders):
+    rec = Recorder({"a": 0.5, "b": 0.7, "c": 0.9})
+    rec.fail_once.add("b")
+    with pytest.raises(KeyboardInterrupt):
+        _run(rec, "abc", folders)
+    assert rec.runs == ["a"]
+    result = _run(rec, "abc", folders)
+    assert rec.runs == ["a", "b", "c"], "a finished before the interruption and is not redone"
+    assert result["summary"]["bench a"].startswith("up to date")
+
+
+def test_reproduction_report_compares_with_the_committed_run(folders):
+    out, _, ref = folders
+    committed = Recorder({"a": 0.5, "b": 0.7, "c": 0.9})
+    run_paper(out_dir=ref, steps=[committed.step(n) for n in "abc"], cache_dir=folders[1] / "x", progress=False)
+    rec = Recorder({"a": 0.5, "b": 0.705, "c": 0.95})
+    report = _run(rec, "abc", folders)["reproduction"]
+    by_step = {(r["step"], r["figure"]): r for r in report["figures"]}
+    assert by_step[("bench a", "rate")]["verdict"] == "same"
+    assert by_step[("bench b", "rate")]["verdict"] == "within tolerance"
+    assert by_step[("bench c", "rate")]["verdict"] == "differs"
+    assert by_step[("bench c", "nested.fps")]["verdict"].startswith("timing")
+    assert report["verdict"] == "not reproduced" and report["n_not_reproduced"] == 1
+    written = json.loads((out / "reproduction.json").read_text())
+    assert written["verdict"] == "not reproduced" and "architecture" in written["provenance"]["machine"]
+    md = (out / "reproduction.md").read_text()
+    assert md.startswith("# Reproduction: not reproduced") and "| bench c | `rate` | 0.9 | 0.95 | 0.01 | differs |" in md
+    # the same values again: reproduced
+    rec2 = Recorder({"a": 0.5, "b": 0.7, "c": 0.9})
+    assert _run(rec2, "abc", folders, force=True)["reproduction"]["verdict"] == "reproduced"
+
+
+def test_verdicts_and_lookup():
+    fig = Figure("x", 0.02)
+    assert verdict(fig, 0.9, 0.9) == "same"
+    assert verdict(fig, 0.9, 0.915) == "within tolerance"
+    assert verdict(fig, 0.9, 0.95) == "differs"
+    assert verdict(fig, None, 0.9).startswith("new")
+    assert verdict(fig, 0.9, None).startswith("missing")
+    assert lookup({"figures": {"a_0.95": 3}}, "figures.a_0.95") == 3
+    assert lookup({"a": 1}, "b.c") is None
+    assert reproduction_report([], {}, Path("."))["verdict"] == "not reproduced"  # nothing compared is no proof
+
+
+def test_paper_steps_cover_every_notebook_and_benchmark():
+    steps = paper_steps()
+    names = [s.name for s in steps]
+    notebooks = sorted(p.stem for p in (Path(__file__).resolve().parent.parent / "notebooks").glob("[0-9][0-9]_*.ipynb"))
+    assert names == [f"notebook {n}" for n in notebooks] + [f"bench {b}" for b in BENCHMARKS]
+    assert set(QUICK_PARAMETERS) == set(notebooks)
+    # every benchmark has headline figures, judged ones among them except the render speed bench
+    for spec in BENCHMARKS.values():
+        assert spec.headline, spec.name
+        assert spec.name == "render" or any(not f.timing for f in spec.headline), spec.name
+    quick = {s.name: s.key_parts for s in paper_steps(quick=True)}
+    assert quick["bench render"]["parameters"] == {"n_frames": 10}
+
+
+def test_headline_figures_exist_in_the_committed_results():
+    from lognav.paper import committed_json
+    from lognav.provenance import REPO_ROOT
+
+    for spec in BENCHMARKS.values():
+        data = committed_json(f"bench/{spec.output_name}", REPO_ROOT / "paper_results")
+        assert data is not None, f"paper_results/bench/{spec.output_name} is not committed"
+        missing = [f.key for f in spec.headline if lookup(data, f.key) is None]
+        assert not missing, f"{spec.name}: headline figures {missing} not in its committed JSON"
+
