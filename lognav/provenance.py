@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import datetime
+import functools
+import hashlib
 import json
 import os
 import platform
@@ -32,6 +34,27 @@ def git_commit() -> str:
 
 _COMMIT_AT_START = git_commit()
 """The commit when this process loaded lognav: the code a long run actually ran."""
+
+
+_CORE_EXCLUDED = ("bench", "viz", "cli.py", "paper.py")
+
+
+@functools.lru_cache(maxsize=None)
+def code_digest() -> str:
+    """sha256 of the core library's source (everything but ``bench/``, ``viz/`` and the CLI).
+
+    Cached recordings and maps put it in their keys, so a change to the code that produced them
+    rebuilds them instead of silently reusing what older code made.
+    """
+    h = hashlib.sha256()
+    root = REPO_ROOT / "lognav"
+    for path in sorted(root.rglob("*.py")):
+        rel = path.relative_to(root)
+        if rel.parts[0] in _CORE_EXCLUDED or "__pycache__" in rel.parts:
+            continue
+        h.update(rel.as_posix().encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()
 
 
 def machine() -> dict:

@@ -96,8 +96,10 @@ class CropConfig:
     no crop (mostly hidden behind a wall or another object)."""
 
     def key(self) -> str:
-        """Short hash naming the cache folder of this configuration."""
-        text = json.dumps({"version": CROP_VERSION, **asdict(self)}, sort_keys=True)
+        """Short hash naming the cache folder of this configuration and of the code that renders it."""
+        from ..provenance import code_digest
+
+        text = json.dumps({"version": CROP_VERSION, "code": code_digest(), **asdict(self)}, sort_keys=True)
         return hashlib.sha1(text.encode()).hexdigest()[:12]
 
 

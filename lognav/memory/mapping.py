@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from ..provenance import REPO_ROOT
+from ..provenance import REPO_ROOT, code_digest
 from .field import FieldConfig, FieldTrainingData, train_field
 from .occupancy import OccupancyConfig, OccupancyMap
 
@@ -298,7 +298,8 @@ def cached_map(recording_folder, encoder=None, config: MappingConfig | None = No
     """:func:`build_map`, reusing a bundle built before from the same content.
 
     The key hashes the recording's files, the mapping config, the encoder name and its weights
-    file (if it has one), so any change rebuilds.
+    file (if it has one) and the core library's source (:func:`lognav.provenance.code_digest`),
+    so any change rebuilds.
 
     Returns
     -------
@@ -309,7 +310,7 @@ def cached_map(recording_folder, encoder=None, config: MappingConfig | None = No
 
     cfg = config or MappingConfig()
     encoder = load_encoder(encoder)
-    h = hashlib.sha256()
+    h = hashlib.sha256(code_digest().encode())
     h.update(recording_digest(recording_folder).encode())
     h.update(json.dumps(_config_dict(cfg), sort_keys=True).encode())
     h.update(str(encoder.name).encode())
@@ -332,7 +333,8 @@ RECORDINGS_DIR = REPO_ROOT / ".cache" / "recordings"
 
 
 def record_scene(scene, exploration=None, seed: int = 0, cache_dir=None, progress: bool = True):
-    """Explore a house once and keep its recording, keyed by the scene, the config and the seed.
+    """Explore a house once and keep its recording, keyed by the scene, the config, the seed and
+    the core library's source (:func:`lognav.provenance.code_digest`).
 
     Returns
     -------
@@ -345,7 +347,7 @@ def record_scene(scene, exploration=None, seed: int = 0, cache_dir=None, progres
 
     exploration = exploration or ExplorationConfig()
     root = Path(cache_dir) if cache_dir else REPO_ROOT / ".cache"
-    h = hashlib.sha256()
+    h = hashlib.sha256(code_digest().encode())
     h.update(json.dumps(scene.to_dict(), sort_keys=True).encode())
     h.update(json.dumps(asdict(exploration), sort_keys=True, default=str).encode())
     h.update(str(seed).encode())
