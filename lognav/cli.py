@@ -18,6 +18,7 @@ from pathlib import Path
 
 from .errors import LognavError
 
+
 def _bench(args) -> int:
     from .bench import BENCHMARKS
 

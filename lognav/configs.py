@@ -10,12 +10,13 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+from .embodiment import EMBODIMENT
 from .memory.field import FieldConfig
 from .memory.occupancy import OccupancyConfig
 from .memory.query import QueryConfig
+from .scenes.navigability import AgentConfig
 from .scenes.procedural import HouseConfig
 from .sim.camera import CameraConfig
-from .sim.navigability import AgentConfig
 
 FIELD_CONFIGS = {
     "default": FieldConfig(),
@@ -39,6 +40,7 @@ QUERY_CONFIGS = {
 """Query scoring variants (which heads answer a goal)."""
 
 DEFAULTS = {
+    "embodiment": EMBODIMENT,
     "agent": AgentConfig(),
     "camera": CameraConfig(),
     "house": HouseConfig(),

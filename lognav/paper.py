@@ -20,11 +20,13 @@ import json
 import platform
 import subprocess
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
 from .bench import BENCHMARKS, Figure
+from .io.atomic import atomic_write_text
+from .io.cache import cache_dir as default_cache_dir
 from .provenance import REPO_ROOT, git_commit, provenance, write_json
 
 KERNEL = "lognav"
@@ -34,8 +36,6 @@ QUICK_PARAMETERS = {
 }
 """Small parameters per notebook for ``--quick`` runs and the tests (tests/test_notebooks.py)."""
 
-CACHE_DIR = REPO_ROOT / ".cache" / "paper"
-"""Where finished steps record their content keys."""
 SOURCE_GLOBS = ("lognav/**/*.py", "data/**/*", "environment.lock", "pyproject.toml")
 """Files whose content every step's key includes (relative to the repository)."""
 
@@ -255,7 +255,7 @@ def run_paper(out_dir="paper_results", quick: bool = False, force: bool = False,
     steps : list of Step, optional
         Instead of :func:`paper_steps` (tests).
     cache_dir : path, optional
-        Where content keys are recorded (default ``.cache/paper``).
+        Where content keys are recorded (default ``paper`` under the cache root, :mod:`lognav.io.cache`).
     reference_dir : path, optional
         Where the committed results live (default: ``out_dir``; read from git HEAD when inside
         the repository, so a resumed run still compares with the commit, not its own output).
@@ -269,7 +269,7 @@ def run_paper(out_dir="paper_results", quick: bool = False, force: bool = False,
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    cache_dir = Path(cache_dir or CACHE_DIR)
+    cache_dir = Path(cache_dir or default_cache_dir("paper"))
     steps = steps if steps is not None else paper_steps(quick, notebooks_dir)
     committed = {} if quick else snapshot_committed(steps, Path(reference_dir or out_dir))
     commit = git_commit()
@@ -300,8 +300,6 @@ def run_paper(out_dir="paper_results", quick: bool = False, force: bool = False,
     else:
         report = reproduction_report(steps, committed, out_dir)
         write_json(out_dir / "reproduction.json", {**report, "provenance": provenance({"quick": quick})})
-        from .scenes.model import atomic_write_text
-
         atomic_write_text(out_dir / "reproduction.md", report_markdown(report, machine))
     write_json(out_dir / "paper_run.json", {"summary": summary, "reproduction": report.get("verdict"),
                                             "provenance": provenance({"quick": quick, "force": force},

@@ -11,7 +11,7 @@ import platform
 import subprocess
 from pathlib import Path
 
-from .scenes.model import atomic_write_text
+from .io.atomic import atomic_write_text
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 

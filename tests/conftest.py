@@ -21,7 +21,7 @@ def small_house():
 
 @pytest.fixture(scope="session")
 def small_grid(small_house):
-    from lognav.sim.navigability import NavGrid
+    from lognav.scenes.navigability import NavGrid
 
     return NavGrid(small_house)
 

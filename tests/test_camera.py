@@ -1,12 +1,17 @@
 import numpy as np
 import pytest
+from conftest import box_room_scene
 
 from lognav.categories import STRUCTURE_CLASSES, semantic_id
 from lognav.errors import PoseError
 from lognav.scenes.model import SceneObject
-from lognav.sim.camera import Camera, CameraConfig, backproject, camera_pose
-
-from conftest import box_room_scene
+from lognav.sim.camera import (
+    Camera,
+    CameraConfig,
+    backproject,
+    backproject_grid,
+    camera_pose,
+)
 
 
 def test_intrinsics_match_the_field_of_view():
@@ -74,3 +79,19 @@ def test_pose_outside_the_house_is_rejected():
         cam.render(camera_pose(20.0, 2.0, 0.0))
     with pytest.raises(PoseError, match="finite"):
         cam.render(np.full((4, 4), np.nan))
+
+
+@pytest.mark.parametrize("stride", [1, 2, 4])
+def test_backproject_lands_on_the_camera_own_ray_hits(stride):
+    chair = SceneObject(7, "chair", "r", [4.0, 2.0, 0.0], 0.0, [0.5, 0.5, 0.9])
+    cam = Camera(box_room_scene(6.0, 4.0, [chair]), CameraConfig(width=160, height=120, max_depth=20.0))
+    pose = camera_pose(1.5, 1.2, 0.3, pitch=-0.15)
+    t_hit, _, _, dirs, K = cam.cast(pose)
+    hits = pose[:3, 3] + t_hit[..., None] * dirs  # where each pixel's ray met the scene
+    depth = np.where(np.isfinite(t_hit), t_hit, 0.0).astype(np.float32)
+    p_world, valid, v, u = backproject_grid(depth, K, pose, stride)
+    assert p_world.shape[:2] == depth[::stride, ::stride].shape
+    assert np.array_equal(v[:, 0], np.arange(0, 120, stride)) and np.array_equal(u[0], np.arange(0, 160, stride))
+    np.testing.assert_allclose(p_world[valid], hits[v[valid], u[valid]], atol=2e-4)
+    flat = backproject(depth, K, pose, stride)
+    np.testing.assert_array_equal(flat, p_world[valid])

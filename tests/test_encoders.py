@@ -7,11 +7,29 @@ import numpy as np
 import pytest
 
 from lognav.categories import OBJECT_CATEGORIES
-from lognav.encoders import Encoder, available_encoders, check_encoder, load_encoder, register_encoder
+from lognav.encoders import (
+    Encoder,
+    available_encoders,
+    check_encoder,
+    load_encoder,
+    register_encoder,
+)
 from lognav.encoders.crops import CropSet, category_captions, crop_instance
 from lognav.encoders.image_tower import DEFAULT_WEIGHTS, TowerConfig
-from lognav.encoders.train import DEFAULT_LOG, TrainConfig, check_split, fit, weights_digest, zero_shot_scores
-from lognav.seeds import DEFAULT_EVAL_HOUSES, EVAL_HOUSE_SEEDS, TRAIN_HOUSE_SEEDS, TUNE_HOUSE_SEEDS
+from lognav.encoders.train import (
+    DEFAULT_LOG,
+    TrainConfig,
+    check_split,
+    fit,
+    weights_digest,
+    zero_shot_scores,
+)
+from lognav.seeds import (
+    DEFAULT_EVAL_HOUSES,
+    EVAL_HOUSE_SEEDS,
+    TRAIN_HOUSE_SEEDS,
+    TUNE_HOUSE_SEEDS,
+)
 
 QUALITY_HOUSES = (10_000, 10_005)
 """The two DEFAULT_EVAL_HOUSES with the fewest objects (19 and 24; picked for rendering time --

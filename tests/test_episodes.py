@@ -1,14 +1,17 @@
 import numpy as np
 import pytest
+from conftest import box_room_scene
 
 from lognav.categories import GOAL_CATEGORIES
-from lognav.eval.episodes import EpisodeSet, GoalGeometry, make_episodes, unique_instances
+from lognav.eval.episodes import (
+    EpisodeSet,
+    GoalGeometry,
+    make_episodes,
+)
 from lognav.eval.metrics import SUCCESS_DISTANCE
 from lognav.scenes.model import SceneObject
+from lognav.scenes.navigability import NavGrid
 from lognav.sim.camera import Camera
-from lognav.sim.navigability import NavGrid
-
-from conftest import box_room_scene
 
 
 @pytest.fixture(scope="module")

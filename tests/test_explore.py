@@ -6,9 +6,9 @@ import pytest
 from lognav.errors import PoseError
 from lognav.explore import frontier as F
 from lognav.explore.frontier import ExplorationConfig, explore, occupancy_from_recording
-from lognav.explore.recording import read_recording
+from lognav.io.recording import read_recording
 from lognav.memory.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap
-from lognav.sim.navigability import NavGrid
+from lognav.scenes.navigability import NavGrid
 
 SMALL = dict(width=160, height=120)
 """Low resolution keeps each exploration of the 4-room house to a few seconds."""
@@ -146,7 +146,20 @@ def test_config_is_checked():
     with pytest.raises(ValueError, match="speed"):
         ExplorationConfig(speed=0)
     assert ExplorationConfig(width=640).occupancy_config.pixel_stride == 4
+    assert ExplorationConfig(width=320).occupancy_config.pixel_stride == 2
     assert ExplorationConfig(width=160).occupancy_config.pixel_stride == 1
+
+
+@pytest.mark.parametrize("width", [160, 320, 640])
+def test_exploration_maps_on_160_depth_columns_at_any_width(width):
+    """The stride rule is applied once: the map integrates exactly 160 columns per frame."""
+    from lognav.memory.occupancy import DEPTH_COLUMNS
+    from lognav.sim.camera import backproject_grid
+
+    cfg = ExplorationConfig(width=width, height=width * 3 // 4)
+    depth = np.ones((cfg.height, cfg.width), np.float32)
+    _, valid, _, _ = backproject_grid(depth, cfg.camera_config.intrinsics, np.eye(4), cfg.occupancy_config.pixel_stride)
+    assert valid.shape[1] == DEPTH_COLUMNS
 
 
 def test_frontiers_and_planning_mask_on_a_toy_map():

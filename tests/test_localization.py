@@ -1,10 +1,14 @@
 import numpy as np
 import pytest
-
-from lognav.eval.localization import ABSENT_CONCEPTS, distance_to_instances, goal_sets, localization_rate
-from lognav.scenes.model import SceneObject
-
 from conftest import box_room_scene
+
+from lognav.eval.localization import (
+    ABSENT_CONCEPTS,
+    distance_to_instances,
+    goal_sets,
+    localization_rate,
+)
+from lognav.scenes.model import SceneObject
 
 
 def test_distance_to_the_nearest_footprint():

@@ -9,8 +9,9 @@ import pytest
 from lognav.configs import FIELD_CONFIGS
 from lognav.encoders.text import text_tower
 from lognav.memory.bundle import BundleError, load_bundle
-from lognav.memory.mapping import MappingConfig, cached_map, map_scene
+from lognav.memory.mapping import MappingConfig, cached_map
 from lognav.memory.query import GoalQuery, QueryError
+from lognav.pipeline import map_scene
 
 
 class HistogramEncoder:
@@ -45,33 +46,43 @@ def mapped(tmp_path_factory, small_house):
 
 def test_bundle_holds_the_whole_memory(mapped):
     out, _, _ = mapped
-    b = out["bundle"]
-    assert out["exploration"]["coverage"] >= 0.9
+    b = out.bundle
+    assert out.exploration["coverage"] >= 0.9
     assert b.encoder["name"] == "test-histogram"
     assert b.points.shape[1] == 3 and len(b.points) > 1000
     assert b.graph["format"] and len([n for n in b.graph["nodes"] if n["kind"] == "region"]) >= 3
     assert len(b.tracks) >= 3
     assert set(b.field.heads) >= {"vision", "semantic", "region"}
     assert np.isfinite(b.metadata["durations_s"]["field"])
+    assert out.timings["explore"] > 0 and out.timings["field"] > 0
+
+
+def test_bundle_occupancy_is_the_map_the_robot_planned_on(mapped):
+    from lognav.explore.frontier import ExplorationConfig, occupancy_from_recording
+
+    out, _, _ = mapped
+    # MappingConfig.occupancy is None: the recording's own exploration config is used
+    assert out.bundle.occupancy.config == ExplorationConfig(width=160, height=120).occupancy_config
+    assert np.array_equal(out.bundle.occupancy.grid, occupancy_from_recording(out.recording).grid)
 
 
 def test_cache_reuses_the_map(mapped):
     out, cache, config = mapped
-    again, path = cached_map(out["recording"], HistogramEncoder(), config, cache_dir=cache / "maps", progress=False)
-    assert path == out["bundle_path"]
-    assert np.array_equal(again.points, out["bundle"].points)
+    again, path = cached_map(out.recording, HistogramEncoder(), config, cache_dir=cache / "maps", progress=False)
+    assert path == out.bundle_path
+    assert np.array_equal(again.points, out.bundle.points)
 
 
 def test_bundle_round_trip_and_bad_files(mapped, tmp_path):
     out, _, _ = mapped
-    path = out["bundle"].save(tmp_path / "m.lognav-map")
+    path = out.bundle.save(tmp_path / "m.lognav-map")
     back = load_bundle(path)
     p = back.points[:50]
-    a, b = out["bundle"].field.embed(p), back.field.embed(p)
+    a, b = out.bundle.field.embed(p), back.field.embed(p)
     assert all(np.allclose(a[k], b[k], atol=1e-6) for k in a)
-    assert np.array_equal(back.occupancy.grid, out["bundle"].occupancy.grid)
-    assert np.array_equal(back.occupancy.overhead, out["bundle"].occupancy.overhead)
-    assert back.occupancy.config == out["bundle"].occupancy.config
+    assert np.array_equal(back.occupancy.grid, out.bundle.occupancy.grid)
+    assert np.array_equal(back.occupancy.overhead, out.bundle.occupancy.overhead)
+    assert back.occupancy.config == out.bundle.occupancy.config
     truncated = tmp_path / "cut.lognav-map"
     truncated.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
     with pytest.raises(BundleError, match="corrupted or truncated"):
@@ -91,8 +102,8 @@ def test_bundle_round_trip_and_bad_files(mapped, tmp_path):
 
 def test_point_goals_are_snapped_or_rejected(mapped):
     out, _, _ = mapped
-    q = GoalQuery(out["bundle"], HistogramEncoder())
-    occ = out["bundle"].occupancy
+    q = GoalQuery(out.bundle, HistogramEncoder())
+    occ = out.bundle.occupancy
     free = occ.to_world(np.argwhere(occ.traversable())[:1])[0]
     r = q.point([free[0], free[1], 0.5])
     assert r.found and np.allclose(r.p_end[:2], free)

@@ -5,9 +5,14 @@ import pytest
 
 from lognav.errors import SceneFormatError
 from lognav.scenes.geometry import scene_mesh
-from lognav.scenes.mesh_io import export_mesh, load_labelled_mesh, load_user_scene, write_rooms_json
+from lognav.scenes.mesh_io import (
+    export_mesh,
+    load_labelled_mesh,
+    load_user_scene,
+    write_rooms_json,
+)
+from lognav.scenes.navigability import NavGrid
 from lognav.sim.camera import Camera, camera_pose
-from lognav.sim.navigability import NavGrid
 
 
 @pytest.mark.parametrize("suffix", [".ply", ".glb"])

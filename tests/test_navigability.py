@@ -1,11 +1,10 @@
 import numpy as np
 import pytest
+from conftest import box_room_scene, l_corridor_scene
 
 from lognav.errors import PoseError, SceneError
 from lognav.scenes.model import Room, Scene, SceneObject, Wall
-from lognav.sim.navigability import AgentConfig, NavGrid
-
-from conftest import box_room_scene, l_corridor_scene
+from lognav.scenes.navigability import AgentConfig, NavGrid
 
 # inflated free space of the L corridor: wall faces at 0.05 m inside the outline, plus the radius
 MARGIN = 0.05 + 0.18

@@ -1,11 +1,10 @@
 import numpy as np
 import pytest
+from conftest import box_room_scene
 
 from lognav.memory.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap, coverage
+from lognav.scenes.navigability import NavGrid
 from lognav.sim.camera import Camera, CameraConfig, camera_pose
-from lognav.sim.navigability import NavGrid
-
-from conftest import box_room_scene
 
 
 @pytest.fixture(scope="module")

@@ -9,8 +9,16 @@ from pathlib import Path
 import pytest
 
 from lognav.bench import BENCHMARKS, Figure
-from lognav.paper import (QUICK_PARAMETERS, Step, lookup, paper_steps, reproduction_report, run_paper, step_key,
-                          verdict)
+from lognav.paper import (
+    QUICK_PARAMETERS,
+    Step,
+    lookup,
+    paper_steps,
+    reproduction_report,
+    run_paper,
+    step_key,
+    verdict,
+)
 
 
 class Recorder:

@@ -4,8 +4,8 @@ from shapely.geometry import Polygon
 from shapely.ops import unary_union
 
 from lognav.scenes.geometry import wall_boxes
+from lognav.scenes.navigability import NavGrid
 from lognav.scenes.procedural import generate_house, unreachable_rooms
-from lognav.sim.navigability import NavGrid
 
 SEEDS = [(10_000, 4), (10_001, 8), (10_002, 15), (10_003, None)]
 

@@ -138,8 +138,8 @@ def test_no_duplicate_walls(houses):
 
 
 def test_every_room_is_reachable_by_the_agent(houses):
+    from lognav.scenes.navigability import NavGrid
     from lognav.scenes.procedural import unreachable_rooms
-    from lognav.sim.navigability import NavGrid
 
     for scene, _ in houses.values():
         assert unreachable_rooms(scene, NavGrid(scene)) == [], scene.name

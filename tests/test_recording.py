@@ -2,11 +2,10 @@ import json
 
 import numpy as np
 import pytest
-
-from lognav.explore.recording import Frame, RecordingError, RecordingWriter, read_recording
-from lognav.sim.camera import Camera, CameraConfig, camera_pose
-
 from conftest import box_room_scene
+
+from lognav.io.recording import Frame, RecordingError, RecordingWriter, read_recording
+from lognav.sim.camera import Camera, CameraConfig, camera_pose
 
 
 @pytest.fixture(scope="module")

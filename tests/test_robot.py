@@ -1,11 +1,10 @@
 import numpy as np
 import pytest
+from conftest import box_room_scene
 
 from lognav.errors import PoseError
-from lognav.sim.navigability import NavGrid
+from lognav.scenes.navigability import NavGrid
 from lognav.sim.robot import FORWARD_STEP, TURN_ANGLE, Pose2D, Robot
-
-from conftest import box_room_scene
 
 
 @pytest.fixture(scope="module")

@@ -2,13 +2,18 @@ import json
 
 import numpy as np
 import pytest
+from conftest import box_room_scene
 
-from lognav.categories import (GOAL_CATEGORIES, OBJECT_CATEGORIES, UnknownCategoryError, check_category,
-                               semantic_id, semantic_name)
+from lognav.categories import (
+    GOAL_CATEGORIES,
+    OBJECT_CATEGORIES,
+    UnknownCategoryError,
+    check_category,
+    semantic_id,
+    semantic_name,
+)
 from lognav.errors import SceneError, SceneFormatError
 from lognav.scenes.model import Door, Room, Scene, SceneObject, Wall
-
-from conftest import box_room_scene
 
 
 def test_vocabulary_has_the_six_goals_and_the_extras():

@@ -9,11 +9,19 @@ import psutil
 import pytest
 
 from lognav.scenes.geometry import wall_boxes
+from lognav.scenes.navigability import NavGrid
 from lognav.scenes.procedural import generate_house
 from lognav.sim.camera import Camera, CameraConfig, camera_pose
-from lognav.sim.navigability import NavGrid
-from lognav.viz import (ChromiumNotFoundError, SceneViewer, find_chromium, image_stats, is_blank,
-                        plot_observation, plot_topdown, save_figure)
+from lognav.viz import (
+    ChromiumNotFoundError,
+    SceneViewer,
+    find_chromium,
+    image_stats,
+    is_blank,
+    plot_observation,
+    plot_topdown,
+    save_figure,
+)
 
 
 # -- fixtures -----------------------------------------------------------------------------------------

@@ -24,6 +24,9 @@ from pathlib import Path
 import numpy as np
 
 from ..categories import OBJECT_CATEGORIES
+from ..encoders import load_encoder
+from ..encoders.crops import CropConfig, load_crops
+from ..encoders.train import instance_scores, zero_shot_scores
 from ..provenance import provenance, write_json
 from ..seeds import DEFAULT_EVAL_HOUSES, EVAL_HOUSE_SEEDS, split_of
 
@@ -61,10 +64,6 @@ def run(out_dir="paper_results/bench", encoder=None, n_houses: int = 30, workers
     dict
         The figures written.
     """
-    from ..encoders import load_encoder
-    from ..encoders.crops import CropConfig, load_crops
-    from ..encoders.train import instance_scores, zero_shot_scores
-
     t_start = time.perf_counter()
     enc = load_encoder(encoder)
     seeds = list(EVAL_HOUSE_SEEDS[:max(n_houses, len(DEFAULT_EVAL_HOUSES))])

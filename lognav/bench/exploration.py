@@ -17,16 +17,16 @@ import numpy as np
 
 from ..explore.frontier import POLICIES, ExplorationConfig, explore
 from ..provenance import provenance, write_json
+from ..scenes.navigability import NavGrid
 from ..scenes.procedural import generate_house
+from ..scenes.procthor import load_procthor, procthor_houses
 from ..seeds import DEFAULT_EVAL_HOUSES, EPISODE_SEED
-from ..sim.navigability import NavGrid
 
 
 def houses(seeds=DEFAULT_EVAL_HOUSES, n_procthor: int = 3) -> list:
     """``(name, scene)`` pairs: the procedural houses of ``seeds``, then the first ProcTHOR houses."""
     out = [(f"procedural_{s}", lambda s=s: generate_house(s)) for s in seeds]
     if n_procthor:
-        from ..scenes.procthor import load_procthor, procthor_houses
 
         try:
             paths = procthor_houses()[:n_procthor]

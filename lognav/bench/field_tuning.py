@@ -15,7 +15,18 @@ from pathlib import Path
 
 import numpy as np
 
+from ..configs import FIELD_CONFIGS, get
+from ..encoders import load_encoder
+from ..eval.localization import evaluate_localization
+from ..explore.frontier import ExplorationConfig
+from ..io.recording import Recording
+from ..memory.mapping import MappingConfig, bundle_from, observe, train_observations
+from ..memory.query import GoalQuery
+from ..pipeline import record_scene
 from ..provenance import provenance, write_json
+from ..scenes.navigability import NavGrid
+from ..scenes.procedural import generate_house
+from ..seeds import TUNE_HOUSE_SEEDS
 
 HOUSES = (9000, 9001)
 """Tuning houses compared."""
@@ -37,16 +48,6 @@ def run(out_dir="paper_results/bench", houses=HOUSES, variants=VARIANTS, width: 
 
     from tqdm import tqdm
 
-    from ..configs import FIELD_CONFIGS, get
-    from ..encoders import load_encoder
-    from ..eval.localization import evaluate_localization
-    from ..explore.frontier import ExplorationConfig
-    from ..explore.recording import Recording
-    from ..memory.mapping import MappingConfig, bundle_from, observe, record_scene, train_observations
-    from ..memory.query import GoalQuery
-    from ..scenes.procedural import generate_house
-    from ..seeds import TUNE_HOUSE_SEEDS
-    from ..sim.navigability import NavGrid
 
     if not all(h in TUNE_HOUSE_SEEDS for h in houses):
         raise ValueError(f"field tuning takes tuning houses only ({TUNE_HOUSE_SEEDS}), got {list(houses)}")

@@ -14,7 +14,15 @@ from pathlib import Path
 
 import numpy as np
 
+from ..encoders import load_encoder
+from ..explore.frontier import ExplorationConfig, explore
+from ..io.recording import read_recording
+from ..memory.mapping import MappingConfig, build_map
+from ..memory.occupancy import OccupancyMap
+from ..memory.query import GoalQuery
+from ..memory.topology import build_topology
 from ..provenance import provenance, write_json
+from ..scenes.procedural import generate_house
 from ..seeds import EVAL_HOUSE_SEEDS
 
 ROOM_COUNTS = (4, 8, 16)
@@ -25,14 +33,6 @@ def run(out_dir="paper_results/bench", room_counts=ROOM_COUNTS, seed: int = EVAL
     """Measure and write the mapping benchmark; returns the figures."""
     from dataclasses import replace
 
-    from ..encoders import load_encoder
-    from ..explore.frontier import ExplorationConfig, explore
-    from ..explore.recording import read_recording
-    from ..memory.mapping import MappingConfig, build_map
-    from ..memory.occupancy import OccupancyMap
-    from ..memory.query import GoalQuery
-    from ..memory.topology import build_topology
-    from ..scenes.procedural import generate_house
 
     encoder = load_encoder()
     mapping = MappingConfig()

@@ -20,9 +20,16 @@ from pathlib import Path
 
 import numpy as np
 
+from ..encoders import load_encoder
+from ..eval.localization import choose_threshold, evaluate_localization
+from ..explore.frontier import ExplorationConfig
+from ..memory.mapping import MappingConfig, _config_dict
+from ..memory.query import GoalQuery, QueryConfig
+from ..pipeline import map_scene
 from ..provenance import provenance, write_json
-from ..seeds import DEFAULT_EVAL_HOUSES
-
+from ..scenes.navigability import NavGrid
+from ..scenes.procedural import generate_house
+from ..seeds import DEFAULT_EVAL_HOUSES, TUNE_HOUSE_SEEDS
 
 TUNE_HOUSES = tuple(range(9000, 9006))
 """Tuning houses of ``split="tune"`` (from :data:`lognav.seeds.TUNE_HOUSE_SEEDS`)."""
@@ -46,20 +53,13 @@ def run(out_dir="paper_results/bench", houses=None, width: int = 320, height: in
         ``tune`` also chooses the not-found threshold and writes ``query_tune.json``.
     mapping : MappingConfig, optional
     """
-    from tqdm import tqdm
     from copy import copy
 
-    from ..encoders import load_encoder
-    from ..eval.localization import evaluate_localization
-    from ..explore.frontier import ExplorationConfig
-    from ..memory.mapping import map_scene
-    from ..memory.query import GoalQuery
-    from ..scenes.procedural import generate_house
-    from ..sim.navigability import NavGrid
+    from tqdm import tqdm
+
 
     if split not in ("eval", "tune"):
         raise ValueError(f"split must be 'eval' or 'tune', got {split!r}")
-    from ..seeds import TUNE_HOUSE_SEEDS
 
     houses = list(houses if houses is not None else (DEFAULT_EVAL_HOUSES if split == "eval" else TUNE_HOUSES))
     if split == "tune" and not all(h in TUNE_HOUSE_SEEDS for h in houses):
@@ -74,10 +74,10 @@ def run(out_dir="paper_results/bench", houses=None, width: int = 320, height: in
         scene = generate_house(seed)
         mapped = map_scene(scene, ExplorationConfig(width=width, height=height), mapping, encoder=encoder, seed=0,
                            cache_dir=cache_dir, progress=progress)
-        log = mapped["bundle"].metadata.get("field_log", {})
+        log = mapped.bundle.metadata.get("field_log", {})
         field_logs[scene.name] = {"steps": log.get("steps"), "seconds": log.get("seconds"),
                                   "stopped_by": log.get("stopped_by"), "area_m2": round(float(scene.floor_area), 1)}
-        query = GoalQuery(mapped["bundle"], encoder)
+        query = GoalQuery(mapped.bundle, encoder)
         grid = NavGrid(scene)
         result = evaluate_localization(scene, query, grid, seed=seed)
         details[scene.name] = {k: {"rate": v["rate"], "n": v["n"]} for k, v in result.items()}
@@ -85,7 +85,7 @@ def run(out_dir="paper_results/bench", houses=None, width: int = 320, height: in
         for task, v in result.items():
             per_task.setdefault(task, []).extend([r["correct"] if task != "absent" else not r["found"] for r in v["records"]])
         # latency over 100k points
-        big = copy(mapped["bundle"])
+        big = copy(mapped.bundle)
         rng = np.random.default_rng(0)
         big.points = big.points[rng.choice(len(big.points), n_latency_points, replace=len(big.points) < n_latency_points)]
         q100k = GoalQuery(big, encoder)
@@ -110,7 +110,6 @@ def run(out_dir="paper_results/bench", houses=None, width: int = 320, height: in
     figures["image_correct_but_not_found_rate"] = float(np.mean([not r["found"] for r in image_records if r["correct"]]))
     tuning = None
     if split == "tune":
-        from ..eval.localization import choose_threshold
 
         threshold, accuracy = choose_threshold([r["margin"] for r in text_records if r["correct"]],
                                                [r["margin"] for r in absent_records])
@@ -123,8 +122,6 @@ def run(out_dir="paper_results/bench", houses=None, width: int = 320, height: in
         payload["chosen"] = tuning
     payload["field_training"] = field_logs
     payload["per_house"] = details
-    from ..memory.mapping import MappingConfig, _config_dict
-    from ..memory.query import QueryConfig
     from dataclasses import asdict
 
     payload["provenance"] = provenance(config={"width": width, "height": height, "houses": list(houses), "split": split,

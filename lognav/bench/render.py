@@ -13,10 +13,11 @@ import numpy as np
 from tqdm import tqdm
 
 from ..provenance import provenance, write_json
+from ..scenes.navigability import NavGrid
 from ..scenes.procedural import generate_house
 from ..seeds import DEFAULT_EVAL_HOUSES
-from ..sim.camera import Camera, CameraConfig
-from ..sim.navigability import NavGrid
+from ..sim.camera import Camera, CameraConfig, camera_pose
+from ..sim.pybullet_scene import PybulletScene
 
 
 def _fps(render, poses, desc) -> float:
@@ -45,15 +46,12 @@ def run(out_dir="paper_results/bench", n_frames: int = 30, seed: int = DEFAULT_E
     dict
         The figures written.
     """
-    from ..sim.pybullet_scene import PybulletScene
-
     t_start = time.perf_counter()
     scene = generate_house(seed, n_rooms=n_rooms)
     grid = NavGrid(scene)
     rng = np.random.default_rng(seed)
     xy = grid.sample_positions(n_frames, rng)
     yaws = rng.uniform(-np.pi, np.pi, n_frames)
-    from ..sim.camera import camera_pose
 
     poses = [camera_pose(x, y, yaw) for (x, y), yaw in zip(xy, yaws)]
     figures = {}

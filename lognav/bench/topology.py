@@ -39,15 +39,28 @@ from pathlib import Path
 
 import numpy as np
 
-from ..memory.occupancy import OccupancyConfig, OccupancyMap
+from ..encoders import load_encoder
+from ..eval.matching import (
+    DOOR_DISTANCE,
+    ROOM_IOU,
+    iou_matrix,
+    match_by_distance,
+    match_by_iou,
+    precision_recall,
+)
+from ..explore.frontier import ExplorationConfig, explore
+from ..memory.mapping import MappingConfig
+from ..memory.mapping import observe as observe_recording
+from ..memory.occupancy import OCCUPIED, OccupancyConfig, OccupancyMap
+from ..memory.topology import build_topology
+from ..pipeline import record_scene
 from ..provenance import provenance, write_json
 from ..scenes.model import Scene
+from ..scenes.navigability import NavGrid
+from ..scenes.procedural import generate_house
+from ..scenes.procthor import load_procthor, procthor_houses
 from ..seeds import DEFAULT_EVAL_HOUSES
-
-ROOM_IOU = 0.5
-"""A predicted region matches a ground-truth room at this IoU or more."""
-DOOR_DISTANCE = 0.5
-"""A predicted entrance matches a ground-truth door within this distance [m]."""
+from ..sim.camera import Camera, CameraConfig, camera_pose
 
 
 # -- observed occupancy ------------------------------------------------------------------------------
@@ -72,19 +85,16 @@ def scan_occupancy(scene: Scene, n_poses: int = 150, seed: int = 0, n_yaws: int 
     width, height : int [px]
         Depth image size (the paper's 79 deg horizontal field of view).
     config : OccupancyConfig, optional
-        Mapping parameters; default: every 2nd pixel.
+        Mapping parameters; default: :meth:`OccupancyConfig.for_width` (160 depth columns).
 
     Returns
     -------
     OccupancyMap
     """
-    from ..sim.camera import Camera, CameraConfig, camera_pose
-    from ..sim.navigability import NavGrid
-
     grid = NavGrid(scene)
     rng = np.random.default_rng(seed)
     cam = Camera(scene, CameraConfig(width=width, height=height))
-    occ = OccupancyMap(config or OccupancyConfig(pixel_stride=2))
+    occ = OccupancyMap(config or OccupancyConfig.for_width(width))
     for x, y in grid.sample_positions(n_poses, rng):
         yaw0 = rng.uniform(0, 2 * np.pi)
         for k in range(n_yaws):
@@ -102,7 +112,7 @@ def observe(scene: Scene, source: str = "record", seed: int = 0, n_poses: int = 
     scene : Scene
     source : {"record", "explore", "scan"}
         ``record``: frontier exploration from a start drawn by ``seed`` recorded at ``width`` x
-        ``height`` (cached, :func:`lognav.memory.mapping.record_scene`; the same recording the
+        ``height`` (cached, :func:`lognav.pipeline.record_scene`; the same recording the
         query benchmark maps) and read back through the mapping pipeline, whose image-tower tracks
         are the object observations; ``explore``: exploration without recording (occupancy only);
         ``scan``: :func:`scan_occupancy`.
@@ -120,8 +130,6 @@ def observe(scene: Scene, source: str = "record", seed: int = 0, n_poses: int = 
     (OccupancyMap, list of (x, y, category, confidence) or None)
     """
     if source == "record":
-        from ..explore.frontier import ExplorationConfig
-        from ..memory.mapping import MappingConfig, observe as observe_recording, record_scene
 
         folder, summary = record_scene(scene, ExplorationConfig(width=width, height=height), seed=seed,
                                        cache_dir=cache_dir, progress=False)
@@ -133,7 +141,6 @@ def observe(scene: Scene, source: str = "record", seed: int = 0, n_poses: int = 
         tracks = [(float(t.centroid[0]), float(t.centroid[1]), t.label, t.confidence) for t in obs.tracks]
         return obs.occupancy, tracks
     if source == "explore":
-        from ..explore.frontier import ExplorationConfig, explore
 
         result = explore(scene, ExplorationConfig(width=width, height=height), seed=seed, progress=False)
         if info is not None:
@@ -156,8 +163,6 @@ def oracle_objects(scene: Scene, occupancy: OccupancyMap) -> list:
     -------
     list of (x, y, category, confidence=1.0)
     """
-    from ..memory.occupancy import OCCUPIED
-
     occupied = occupancy.grid == OCCUPIED
     out = []
     for o in scene.objects:
@@ -225,51 +230,6 @@ def gt_doors(scene: Scene) -> np.ndarray:
     return np.array(pts, float).reshape(-1, 2)
 
 
-# -- scoring (small pure functions) ------------------------------------------------------------------
-def iou_matrix(pred_masks, gt_masks) -> np.ndarray:
-    """(n_pred, n_gt) float: intersection over union of boolean masks of one shape."""
-    out = np.zeros((len(pred_masks), len(gt_masks)))
-    gt_area = [int(g.sum()) for g in gt_masks]
-    for i, p in enumerate(pred_masks):
-        pa = int(p.sum())
-        for j, g in enumerate(gt_masks):
-            inter = int(np.logical_and(p, g).sum())
-            union = pa + gt_area[j] - inter
-            out[i, j] = inter / union if union else 0.0
-    return out
-
-
-def match_by_iou(iou: np.ndarray, threshold: float = ROOM_IOU) -> list[tuple[int, int]]:
-    """One-to-one pairs ``(pred, gt)`` maximising total IoU (Hungarian), kept where IoU >= threshold."""
-    from scipy.optimize import linear_sum_assignment
-
-    if iou.size == 0:
-        return []
-    rows, cols = linear_sum_assignment(-iou)
-    return [(int(r), int(c)) for r, c in zip(rows, cols) if iou[r, c] >= threshold]
-
-
-def match_by_distance(pred_xy, gt_xy, max_distance: float = DOOR_DISTANCE) -> list[tuple[int, int]]:
-    """One-to-one pairs ``(pred, gt)`` minimising total distance, kept within ``max_distance`` [m]."""
-    from scipy.optimize import linear_sum_assignment
-
-    pred_xy = np.asarray(pred_xy, float).reshape(-1, 2)
-    gt_xy = np.asarray(gt_xy, float).reshape(-1, 2)
-    if len(pred_xy) == 0 or len(gt_xy) == 0:
-        return []
-    d = np.linalg.norm(pred_xy[:, None] - gt_xy[None], axis=-1)
-    cost = np.where(d <= max_distance, d, 1e6)
-    rows, cols = linear_sum_assignment(cost)
-    return [(int(r), int(c)) for r, c in zip(rows, cols) if d[r, c] <= max_distance]
-
-
-def precision_recall(n_matched: int, n_pred: int, n_gt: int) -> tuple[float, float]:
-    """``(matched / predicted, matched / ground truth)``; 1.0 for an empty denominator."""
-    p = n_matched / n_pred if n_pred else 1.0
-    r = n_matched / n_gt if n_gt else 1.0
-    return float(p), float(r)
-
-
 def score_house(graph, scene: Scene, shape, origin, resolution: float) -> dict:
     """Room, door and room-type counts of one extracted graph against its scene.
 
@@ -330,11 +290,9 @@ def aggregate(houses: list[dict], prefix: str) -> dict:
 # -- the benchmark -------------------------------------------------------------------------------------
 def _houses(seeds, n_procthor: int) -> list:
     """``(set, name, loader)`` triples: the procedural houses of ``seeds``, then ProcTHOR houses."""
-    from ..scenes.procedural import generate_house
 
     out = [("procedural", f"procedural_{s}", lambda s=s: generate_house(s)) for s in seeds]
     if n_procthor:
-        from ..scenes.procthor import load_procthor, procthor_houses
 
         try:
             paths = procthor_houses()[:n_procthor]
@@ -380,8 +338,6 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
     """
     from tqdm import tqdm
 
-    from ..encoders import load_encoder
-    from ..memory.topology import build_topology
 
     t_start = time.perf_counter()
     if source not in ("record", "explore", "scan"):

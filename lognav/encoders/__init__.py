@@ -27,6 +27,7 @@ from .protocol import (
 
 
 def _lit_sbert():
+    # torch and the weights load only when the default encoder is first asked for
     from .image_tower import LitSbertEncoder
 
     return LitSbertEncoder()

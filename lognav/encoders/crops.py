@@ -13,7 +13,7 @@ frame gives a crop, not only the aimed-at one, so one render yields several crop
 
 Captions follow Topo-Field's SBERT targets: ``"a {category}"`` and ``"a {category} in the {room}"``.
 
-Houses are rendered once per configuration and cached under ``.cache/encoders/crops/`` (or
+Houses are rendered once per configuration and cached under ``<cache root>/encoders/crops/`` (or
 ``$LOGNAV_CROP_CACHE``; one ``.npz`` per house, written atomically); the cache key is a hash of the :class:`CropConfig`
 and :data:`CROP_VERSION`.
 """
@@ -30,17 +30,20 @@ from pathlib import Path
 import numpy as np
 
 from ..categories import OBJECT_CATEGORIES, ROOM_TYPES
+from ..io.cache import cache_dir as cache_folder
+from ..provenance import code_digest
+from ..scenes.navigability import NavGrid
+from ..scenes.procedural import generate_house
+from ..sim.camera import AGENT_CAMERA_HEIGHT, Camera, CameraConfig, camera_pose
+from ..sim.views import goal_view_pose
 
 CROP_VERSION = 1
 """Bump when the rendering or cropping rule changes; invalidates the crop cache."""
 
-CACHE_DIR = Path(__file__).resolve().parents[2] / ".cache" / "encoders" / "crops"
-"""Default cache folder (git-ignored); the environment variable ``LOGNAV_CROP_CACHE`` overrides it."""
-
 
 def default_cache_dir() -> Path:
-    """``$LOGNAV_CROP_CACHE`` if set, else :data:`CACHE_DIR`."""
-    return Path(os.environ.get("LOGNAV_CROP_CACHE", CACHE_DIR))
+    """``$LOGNAV_CROP_CACHE`` if set, else ``encoders/crops`` under the cache root (:mod:`lognav.io.cache`)."""
+    return Path(os.environ.get("LOGNAV_CROP_CACHE", cache_folder("encoders/crops")))
 
 
 def caption(category: str, room_type: str | None = None) -> str:
@@ -97,7 +100,6 @@ class CropConfig:
 
     def key(self) -> str:
         """Short hash naming the cache folder of this configuration and of the code that renders it."""
-        from ..provenance import code_digest
 
         text = json.dumps({"version": CROP_VERSION, "code": code_digest(), **asdict(self)}, sort_keys=True)
         return hashlib.sha1(text.encode()).hexdigest()[:12]
@@ -329,10 +331,6 @@ def house_crops(seed: int, config: CropConfig | None = None, scene=None, grid=No
     -------
     CropSet
     """
-    from ..scenes.procedural import generate_house
-    from ..sim.camera import AGENT_CAMERA_HEIGHT, Camera, CameraConfig, camera_pose
-    from ..sim.navigability import NavGrid
-
     cfg = config or CropConfig()
     scene = scene if scene is not None else generate_house(seed)
     grid = grid if grid is not None else NavGrid(scene)
@@ -471,7 +469,7 @@ def load_crops(seeds, config: CropConfig | None = None, cache_dir="default", wor
 
 
 def goal_view_crop(scene, grid, instance_id: int, rng, config: CropConfig | None = None, camera=None):
-    """The crop of an instance in an image-goal view (:func:`lognav.eval.episodes.goal_view_pose`).
+    """The crop of an instance in an image-goal view (:func:`lognav.sim.views.goal_view_pose`).
 
     Parameters
     ----------
@@ -488,9 +486,6 @@ def goal_view_crop(scene, grid, instance_id: int, rng, config: CropConfig | None
     -------
     (s, s, 3) uint8, or None if no navigable point 1-2 m away sees the instance
     """
-    from ..eval.episodes import goal_view_pose
-    from ..sim.camera import Camera, CameraConfig
-
     cfg = config or CropConfig()
     camera = camera or Camera(scene, CameraConfig(width=cfg.render_width, height=cfg.render_height, hfov_deg=cfg.hfov_deg))
     pose = goal_view_pose(scene, grid, instance_id, rng, camera=camera)
@@ -514,11 +509,6 @@ def house_goal_crops(seed: int, config: CropConfig | None = None, scene=None, gr
     CropSet
         ``target`` is True, ``view`` is -1, ``distance`` the camera's distance [m].
     """
-    from ..eval.episodes import goal_view_pose
-    from ..scenes.procedural import generate_house
-    from ..sim.camera import Camera, CameraConfig
-    from ..sim.navigability import NavGrid
-
     cfg = config or CropConfig()
     scene = scene if scene is not None else generate_house(seed)
     grid = grid if grid is not None else NavGrid(scene)

@@ -21,6 +21,7 @@ from typing import Sequence
 
 import numpy as np
 
+from ..io.atomic import atomic_write_bytes
 from .protocol import normalize_rows
 from .text import TEXT_DIM, text_tower
 
@@ -112,7 +113,6 @@ def _tower_class():
     return _make_tower_class()
 
 
-
 def to_tensor(images: Sequence[np.ndarray], size: int):
     """Stack crops as a float tensor.
 
@@ -147,7 +147,6 @@ def save_tower(model, path, meta: dict | None = None) -> Path:
     """Write weights (float32) with their config and ``meta`` to ``path`` atomically."""
     import io
 
-    from ..scenes.model import atomic_write_bytes
 
     torch = _torch()
     state = {k: v.detach().clone().contiguous() for k, v in model.state_dict().items()}
@@ -216,7 +215,6 @@ class LitSbertEncoder:
     instance_dim : int
         128.
     """
-
     name = "lit-sbert"
     dim = TEXT_DIM
 

@@ -43,9 +43,17 @@ from pathlib import Path
 import numpy as np
 
 from ..categories import OBJECT_CATEGORIES, ROOM_TYPES
+from ..provenance import provenance, write_json
 from ..seeds import EVAL_HOUSE_SEEDS, TRAIN_HOUSE_SEEDS, TUNE_HOUSE_SEEDS, split_of
 from .crops import CropConfig, CropSet, category_captions, load_crops, room_captions
-from .image_tower import DEFAULT_WEIGHTS, LitSbertEncoder, TowerConfig, build_tower, save_tower
+from .image_tower import (
+    DEFAULT_WEIGHTS,
+    LitSbertEncoder,
+    TowerConfig,
+    build_tower,
+    save_tower,
+)
+from .text import encode_text
 
 DEFAULT_LOG = DEFAULT_WEIGHTS.with_name("image_tower_log.json")
 MAX_WEIGHTS_BYTES = 20 * 1024 * 1024
@@ -295,7 +303,6 @@ def fit(train: CropSet, config: TrainConfig, tune: tuple[CropSet, CropSet] | Non
     import torch.nn.functional as F
     from tqdm import tqdm
 
-    from .text import encode_text
 
     torch.manual_seed(config.seed)
     rng = np.random.default_rng(config.seed)
@@ -415,7 +422,6 @@ def train(config: TrainConfig | None = None, out=DEFAULT_WEIGHTS, log=DEFAULT_LO
     """
     import torch
 
-    from ..provenance import provenance, write_json
 
     cfg = config or TrainConfig()
     seeds = cfg.seeds()

@@ -6,7 +6,7 @@ any instance of the category for ObjectNav, the named or pictured instance for I
 Ground truth is used here only to score.
 
 Image goals are the crop of the target instance in a view rendered 1-2 m from it
-(:func:`lognav.eval.episodes.goal_view_pose`), as a user would crop a photo to the object.
+(:func:`lognav.sim.views.goal_view_pose`), as a user would crop a photo to the object.
 """
 
 from __future__ import annotations
@@ -15,8 +15,11 @@ import numpy as np
 from shapely.geometry import Point, Polygon
 
 from ..categories import GOAL_CATEGORIES
+from ..encoders.crops import crop_instance
 from ..scenes.model import Scene
-from .episodes import GoalGeometry, goal_view_pose, unique_instances
+from ..sim.camera import Camera, CameraConfig
+from ..sim.views import goal_view_pose
+from .episodes import GoalGeometry, unique_instances
 
 LOCALIZATION_DISTANCE = 1.0
 """p_end counts as on the goal within this distance of a correct instance's footprint [m]."""
@@ -77,9 +80,6 @@ def goal_sets(scene: Scene, grid, seed: int, image_size=(240, 320)) -> dict:
         ``objectnav``: list of (text, instance ids); ``instancenav_text``: list of (text, [id]);
         ``instancenav_image``: list of (crop (s, s, 3) uint8, [id]).
     """
-    from ..encoders.crops import crop_instance
-    from ..sim.camera import Camera, CameraConfig
-
     geometry = GoalGeometry(grid)
     objectnav = [(c, [o.instance_id for o in scene.objects_of(c)]) for c in GOAL_CATEGORIES if scene.objects_of(c)]
     unique = unique_instances(scene, grid, geometry)

@@ -3,13 +3,13 @@
 The robot knows nothing of the house. It builds an :class:`~lognav.memory.occupancy.OccupancyMap`
 from the depth it renders, picks a frontier cluster of that map, plans a path on the cells it has
 seen free and drives it; the frames rendered on the way are folded into the map and, when a folder
-is given, written in the recording format of :mod:`lognav.explore.recording`. It stops when no
+is given, written in the recording format of :mod:`lognav.io.recording`. It stops when no
 reachable frontier is left or a budget runs out.
 
 Ground truth is used for two things only, both through :class:`_GroundTruth`:
 
 * moving the robot: :class:`~lognav.sim.robot.Robot` checks every move against the true
-  :class:`~lognav.sim.navigability.NavGrid` (a blocked move stops, like a bumper, and the planner
+  :class:`~lognav.scenes.navigability.NavGrid` (a blocked move stops, like a bumper, and the planner
   replans);
 * the report: :func:`~lognav.memory.occupancy.coverage` of the true navigable area.
 
@@ -69,12 +69,22 @@ from pathlib import Path
 import numpy as np
 from scipy import ndimage
 
-from ..memory.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyConfig, OccupancyMap, coverage
-from ..scenes.model import Scene, atomic_write_text
+from ..grid import wrap_angle
+from ..io.atomic import atomic_write_text
+from ..io.recording import Frame, RecordingWriter, read_recording
+from ..memory.occupancy import (
+    FREE,
+    OCCUPIED,
+    UNKNOWN,
+    OccupancyConfig,
+    OccupancyMap,
+    coverage,
+    recording_occupancy_config,
+)
+from ..scenes.model import Scene
+from ..scenes.navigability import NavGrid
 from ..sim.camera import AGENT_CAMERA_HEIGHT, Camera, CameraConfig, camera_pose
-from ..sim.navigability import NavGrid
-from ..sim.robot import Pose2D, Robot, wrap_angle
-from .recording import Frame, RecordingWriter, read_recording
+from ..sim.robot import Pose2D, Robot
 
 __all__ = [
     "POLICIES",
@@ -144,8 +154,8 @@ class ExplorationConfig:
     camera_height: float = AGENT_CAMERA_HEIGHT
     """Camera height above the floor [m]."""
     occupancy: OccupancyConfig | None = None
-    """Occupancy mapping parameters; ``None``: the defaults with ``pixel_stride = width // 160``
-    (at least 1), i.e. 160 depth columns per frame whatever the resolution."""
+    """Occupancy mapping parameters; ``None``: :meth:`OccupancyConfig.for_width` (160 depth
+    columns per frame whatever the resolution)."""
     initial_spin: bool = True
     """Turn 360 deg in place before the first decision, to see around the start."""
     arrival_spin: bool = True
@@ -196,7 +206,7 @@ class ExplorationConfig:
         """The :class:`OccupancyConfig` in use (see ``occupancy``)."""
         if self.occupancy is not None:
             return self.occupancy
-        return OccupancyConfig(pixel_stride=max(1, self.width // 160))
+        return OccupancyConfig.for_width(self.width)
 
     @property
     def camera_config(self) -> CameraConfig:
@@ -873,7 +883,7 @@ def explore(scene: Scene, config: ExplorationConfig | None = None, recording_dir
     config : ExplorationConfig, optional
         Defaults to the paper's policy at 640 x 480.
     recording_dir : path, optional
-        Write the keyframes there in the recording format (:mod:`lognav.explore.recording`: RGB,
+        Write the keyframes there in the recording format (:mod:`lognav.io.recording`: RGB,
         millimetre depth, ``world_T_cam``, instance masks standing in for a class-agnostic
         segmenter), plus ``exploration.json`` (config, start, summary).
     seed : int
@@ -940,10 +950,9 @@ def occupancy_from_recording(folder, config: OccupancyConfig | None = None, n_fr
 
     Parameters
     ----------
-    folder : path, a recording folder (:mod:`lognav.explore.recording`)
+    folder : path, a recording folder (:mod:`lognav.io.recording`)
     config : OccupancyConfig, optional
-        Defaults to the one :func:`explore` used for the recording's width when it wrote
-        ``exploration.json``, else ``OccupancyConfig(pixel_stride=max(1, width // 160))``.
+        Defaults to the one :func:`explore` used (:func:`lognav.memory.occupancy.recording_occupancy_config`).
     n_frames : int, optional
         Only the first ``n_frames`` frames (the map a :class:`Decision` planned on).
 
@@ -952,13 +961,7 @@ def occupancy_from_recording(folder, config: OccupancyConfig | None = None, n_fr
     OccupancyMap
     """
     rec = read_recording(folder)
-    if config is None:
-        info = Path(folder) / "exploration.json"
-        if info.exists():
-            config = OccupancyConfig(**json.loads(info.read_text())["config"]["occupancy"])
-        else:
-            config = OccupancyConfig(pixel_stride=max(1, rec.width // 160))
-    occ = OccupancyMap(config)
+    occ = OccupancyMap(config or recording_occupancy_config(rec))
     for i in range(len(rec) if n_frames is None else min(n_frames, len(rec))):
         frame = rec.frame(i)
         occ.integrate(frame.depth, rec.intrinsics, frame.world_T_cam)

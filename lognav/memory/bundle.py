@@ -22,7 +22,9 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import LognavError
-from ..scenes.model import atomic_write_bytes
+from ..io.atomic import atomic_write_bytes
+from .field import FieldConfig, NeuralField
+from .occupancy import OccupancyConfig, OccupancyMap
 
 BUNDLE_FORMAT = "lognav-map"
 BUNDLE_VERSION = 1
@@ -108,8 +110,6 @@ def load_bundle(path) -> MapBundle:
     """
     import torch
 
-    from .field import FieldConfig, NeuralField
-    from .occupancy import OccupancyConfig, OccupancyMap
 
     path = Path(path)
     if not path.exists():

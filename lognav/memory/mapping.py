@@ -13,7 +13,8 @@ Pipeline (all from what the robot recorded; no ground truth):
 5. P*: a voxel-uniform sample of the observed surface points, scored by queries.
 
 :func:`build_map` runs it; :func:`cached_map` keys the result by the recording's content, the
-configs and the encoder, so notebooks and tables reuse one map per scene.
+configs and the encoder, so notebooks and tables reuse one map per scene. Exploring a house to
+get the recording is not memory's business: :mod:`lognav.pipeline` does both.
 """
 
 from __future__ import annotations
@@ -21,17 +22,24 @@ from __future__ import annotations
 import hashlib
 import json
 import time
-from dataclasses import asdict, dataclass, field as dc_field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
-from ..provenance import REPO_ROOT, code_digest
+from ..encoders import load_encoder
+from ..encoders.crops import crop_instance
+from ..grid import GridFrame
+from ..io.cache import cache_dir as cache_dir_of
+from ..io.recording import Recording
+from ..provenance import code_digest
+from ..sim.camera import backproject_grid
+from .bundle import BundleError, MapBundle, load_bundle
 from .field import FieldConfig, FieldTrainingData, train_field
-from .occupancy import OccupancyConfig, OccupancyMap
-
-CACHE_DIR = REPO_ROOT / ".cache" / "maps"
+from .observations import label_tracks
+from .occupancy import OccupancyConfig, OccupancyMap, recording_occupancy_config
+from .topology import build_topology
 
 
 @dataclass(frozen=True)
@@ -59,19 +67,18 @@ class MappingConfig:
     """Points above this are ceiling (not queried) [m]."""
     floor_height: float = 0.05
     """Points below this are floor [m]."""
-    occupancy: OccupancyConfig = OccupancyConfig()
-    """Occupancy mapping."""
+    occupancy: OccupancyConfig | None = None
+    """Occupancy mapping; ``None``: the config the recording was explored with
+    (:func:`lognav.memory.occupancy.recording_occupancy_config`), so the bundle's map is the one
+    the robot planned on."""
     field: FieldConfig = FieldConfig()
     """Neural field."""
 
 
 def _backproject(depth, K, world_T_cam, stride):
-    v, u = np.mgrid[0:depth.shape[0]:stride, 0:depth.shape[1]:stride]
-    z = depth[v, u]
-    ok = z > 0
-    v, u, z = v[ok], u[ok], z[ok]
-    p_cam = np.stack([(u + 0.5 - K[0, 2]) / K[0, 0] * z, (v + 0.5 - K[1, 2]) / K[1, 1] * z, z], 1)
-    return p_cam @ world_T_cam[:3, :3].T + world_T_cam[:3, 3], z, v, u
+    """Valid samples of :func:`lognav.sim.camera.backproject_grid`: points, depths, rows, columns."""
+    p_world, valid, v, u = backproject_grid(depth, K, world_T_cam, stride)
+    return p_world[valid], depth[v[valid], u[valid]], v[valid], u[valid]
 
 
 def _voxel_sample(points: np.ndarray, voxel: float, cap: int, rng) -> np.ndarray:
@@ -108,37 +115,34 @@ class Observations:
     durations: dict
 
 
-def observe(recording, encoder=None, config: MappingConfig | None = None, progress: bool = True) -> Observations:
-    """Stages 1-3 and the field's targets: occupancy, labelled tracks, the graph G and P*.
+@dataclass
+class FramePoints:
+    """What every recorded frame gave: its depth folded into the occupancy, its points, its crops.
 
-    Parameters
+    Attributes
     ----------
-    recording : lognav.explore.recording.Recording or path
-    encoder : Encoder or name, optional
-    config : MappingConfig
-
-    Returns
-    -------
-    Observations
+    occupancy : OccupancyMap
+    points : (n, 3) float32, world frame [m], back-projected depth pixels (every
+        ``MappingConfig.point_stride``-th row and column)
+    depth : (n,) float32 [m], the z-depth each point was seen at
+    track_ids : (n,) int32, the segmenter's mask track of each point (0 = structure)
+    crops : dict, track id -> list of (s, s, 3) uint8 crops (an even spread over its views)
     """
-    from ..encoders import load_encoder
-    from ..encoders.crops import crop_instance
-    from ..explore.recording import Recording
-    from .observations import label_tracks
-    from .topology import build_topology
 
-    cfg = config or MappingConfig()
-    rec = recording if isinstance(recording, Recording) else Recording(recording)
-    encoder = load_encoder(encoder)
-    rng = np.random.default_rng(cfg.field.seed)
-    durations = {}
-    t0 = time.perf_counter()
-    occupancy = OccupancyMap(cfg.occupancy)
+    occupancy: OccupancyMap
+    points: np.ndarray
+    depth: np.ndarray
+    track_ids: np.ndarray
+    crops: dict
+
+
+def integrate_frames(rec, cfg: MappingConfig, progress: bool = True) -> FramePoints:
+    """Stage 1: fold every frame's depth into the occupancy; keep its points and mask crops."""
+    occupancy = OccupancyMap(cfg.occupancy or recording_occupancy_config(rec))
     pts, depths, tracks_of_pts = [], [], []
-    crops, track_points = {}, {}
-    frame_ids = range(0, len(rec), cfg.frame_stride)
+    crops: dict = {}
     min_pixels = cfg.min_mask_pixels * rec.width * rec.height / (320 * 240)
-    for i in tqdm(frame_ids, desc="frames", disable=not progress, leave=False):
+    for i in tqdm(range(0, len(rec), cfg.frame_stride), desc="frames", disable=not progress, leave=False):
         frame = rec.frame(i)
         occupancy.integrate(frame.depth, rec.intrinsics, frame.world_T_cam)
         p, z, v, u = _backproject(frame.depth, rec.intrinsics, frame.world_T_cam, cfg.point_stride)
@@ -153,27 +157,37 @@ def observe(recording, encoder=None, config: MappingConfig | None = None, progre
             crop = crop_instance(frame.rgb, frame.masks == t, cfg.crop_size)
             if crop is not None:
                 crops.setdefault(int(t), []).append(crop)
-    points = np.concatenate(pts)
-    depth = np.concatenate(depths)
-    track_ids = np.concatenate(tracks_of_pts)
-    durations["frames"] = time.perf_counter() - t0
-    # crops: keep an even spread over each track's views
     for t, cs in crops.items():
         if len(cs) > cfg.max_crops_per_track:
             keep = np.linspace(0, len(cs) - 1, cfg.max_crops_per_track).round().astype(int)
             crops[t] = [cs[k] for k in keep]
-    for t in crops:
-        track_points[t] = points[track_ids == t]
-    t1 = time.perf_counter()
-    tracks = label_tracks(crops, track_points, encoder)
-    durations["tracks"] = time.perf_counter() - t1
+    return FramePoints(occupancy, np.concatenate(pts), np.concatenate(depths), np.concatenate(tracks_of_pts), crops)
+
+
+def label_and_graph(frames: FramePoints, encoder):
+    """Stage 2-3: name each track with the image tower; extract G, rooms typed from the tracks.
+
+    Returns
+    -------
+    (list of lognav.memory.observations.Track, lognav.memory.topology.TopoGraph, dict seconds)
+    """
+    t0 = time.perf_counter()
+    track_points = {t: frames.points[frames.track_ids == t] for t in frames.crops}
+    tracks = label_tracks(frames.crops, track_points, encoder)
     t1 = time.perf_counter()
     observations = [(float(tr.centroid[0]), float(tr.centroid[1]), tr.label, tr.confidence) for tr in tracks]
-    graph = build_topology(occupancy, observations)
-    durations["graph"] = time.perf_counter() - t1
+    graph = build_topology(frames.occupancy, observations)
+    return tracks, graph, {"tracks": t1 - t0, "graph": time.perf_counter() - t1}
 
-    # training targets
-    t1 = time.perf_counter()
+
+def field_targets(frames: FramePoints, tracks, graph, encoder, cfg: MappingConfig, rng):
+    """Stage 4-5: the field's supervision from the points, the tracks and G; and P*.
+
+    Returns
+    -------
+    (FieldTrainingData, (n,) int32 track id per training point, (m, 3) float32 P* world frame [m])
+    """
+    points, depth, track_ids = frames.points, frames.depth, frames.track_ids
     keep = (points[:, 2] < cfg.ceiling_height)
     points, depth, track_ids = points[keep], depth[keep], track_ids[keep]
     if len(points) > cfg.max_training_points:
@@ -205,8 +219,36 @@ def observe(recording, encoder=None, config: MappingConfig | None = None, progre
         target_ids["instance"] = np.array([inst_index.get(t, -1) for t in track_ids], np.int64)
     data = FieldTrainingData(points, depth, targets, target_ids)
     query_points = _voxel_sample(points[points[:, 2] >= cfg.floor_height], cfg.query_voxel, cfg.max_query_points, rng)
+    return data, track_ids, query_points
+
+
+def observe(recording, encoder=None, config: MappingConfig | None = None, progress: bool = True) -> Observations:
+    """Everything before the field is trained: :func:`integrate_frames`, :func:`label_and_graph`,
+    :func:`field_targets`.
+
+    Parameters
+    ----------
+    recording : lognav.io.recording.Recording or path
+    encoder : Encoder or name, optional
+    config : MappingConfig
+
+    Returns
+    -------
+    Observations
+    """
+    cfg = config or MappingConfig()
+    rec = recording if isinstance(recording, Recording) else Recording(recording)
+    encoder = load_encoder(encoder)
+    rng = np.random.default_rng(cfg.field.seed)
+    t0 = time.perf_counter()
+    frames = integrate_frames(rec, cfg, progress)
+    durations = {"frames": time.perf_counter() - t0}
+    tracks, graph, stage_seconds = label_and_graph(frames, encoder)
+    durations.update(stage_seconds)
+    t1 = time.perf_counter()
+    data, track_ids, query_points = field_targets(frames, tracks, graph, encoder, cfg, rng)
     durations["targets"] = time.perf_counter() - t1
-    return Observations(occupancy, tracks, graph, data, track_ids, query_points, durations)
+    return Observations(frames.occupancy, tracks, graph, data, track_ids, query_points, durations)
 
 
 def build_map(recording, encoder=None, config: MappingConfig | None = None, progress: bool = True):
@@ -214,7 +256,7 @@ def build_map(recording, encoder=None, config: MappingConfig | None = None, prog
 
     Parameters
     ----------
-    recording : lognav.explore.recording.Recording or path
+    recording : lognav.io.recording.Recording or path
     encoder : Encoder or name, optional (default: the package's image tower + Sentence-BERT)
     config : MappingConfig
 
@@ -222,9 +264,6 @@ def build_map(recording, encoder=None, config: MappingConfig | None = None, prog
     -------
     lognav.memory.bundle.MapBundle
     """
-    from ..encoders import load_encoder
-    from ..explore.recording import Recording
-
     cfg = config or MappingConfig()
     rec = recording if isinstance(recording, Recording) else Recording(recording)
     encoder = load_encoder(encoder)
@@ -246,8 +285,6 @@ def train_observations(obs: Observations, config: FieldConfig, progress: bool = 
 
 def bundle_from(obs: Observations, field_net, rec, encoder, cfg: MappingConfig, durations: dict, field_log: dict):
     """Assemble the :class:`~lognav.memory.bundle.MapBundle` of a trained field."""
-    from .bundle import MapBundle
-
     return MapBundle(
         field=field_net, graph=obs.graph.to_dict(), occupancy=obs.occupancy, points=obs.query_points,
         intrinsics=rec.intrinsics, encoder={"name": encoder.name},
@@ -265,8 +302,9 @@ def room_types_at(graph, xy: np.ndarray) -> np.ndarray:
     out = np.full(len(xy), "", dtype=object)
     if graph.labels is None or not graph.labels.size:
         return np.array([graph.graph.nodes[r]["room_type"] if (r := graph.region_of(p)) else "" for p in xy], dtype=object)
-    rc = np.floor((xy - graph.origin) / graph.resolution).astype(int)[:, ::-1]
-    inside = (rc[:, 0] >= 0) & (rc[:, 0] < graph.labels.shape[0]) & (rc[:, 1] >= 0) & (rc[:, 1] < graph.labels.shape[1])
+    frame = GridFrame.of(graph.origin, graph.resolution, graph.labels.shape)
+    rc = frame.to_cells(xy)
+    inside = frame.inside(rc)
     label = np.zeros(len(xy), int)
     label[inside] = graph.labels[rc[inside, 0], rc[inside, 1]]
     for k in np.unique(label):
@@ -305,9 +343,6 @@ def cached_map(recording_folder, encoder=None, config: MappingConfig | None = No
     -------
     (MapBundle, Path of the cached bundle)
     """
-    from ..encoders import load_encoder
-    from .bundle import BundleError, load_bundle
-
     cfg = config or MappingConfig()
     encoder = load_encoder(encoder)
     h = hashlib.sha256(code_digest().encode())
@@ -317,8 +352,8 @@ def cached_map(recording_folder, encoder=None, config: MappingConfig | None = No
     weights = getattr(encoder, "weights_path", None)
     if weights and Path(weights).exists():
         h.update(Path(weights).read_bytes())
-    cache_dir = Path(cache_dir or CACHE_DIR)
-    path = cache_dir / f"{h.hexdigest()[:24]}.lognav-map"
+    folder = Path(cache_dir) if cache_dir else cache_dir_of("maps")
+    path = folder / f"{h.hexdigest()[:24]}.lognav-map"
     if path.exists():
         try:
             return load_bundle(path), path
@@ -327,71 +362,3 @@ def cached_map(recording_folder, encoder=None, config: MappingConfig | None = No
     bundle = build_map(recording_folder, encoder, cfg, progress)
     bundle.save(path)
     return bundle, path
-
-
-RECORDINGS_DIR = REPO_ROOT / ".cache" / "recordings"
-
-
-def record_scene(scene, exploration=None, seed: int = 0, cache_dir=None, progress: bool = True):
-    """Explore a house once and keep its recording, keyed by the scene, the config, the seed and
-    the core library's source (:func:`lognav.provenance.code_digest`).
-
-    Returns
-    -------
-    (Path of the recording folder, dict exploration summary: coverage, path length, frames, ...)
-    """
-    import shutil
-
-    from ..explore.frontier import ExplorationConfig, explore
-    from ..scenes.model import atomic_write_text
-
-    exploration = exploration or ExplorationConfig()
-    root = Path(cache_dir) if cache_dir else REPO_ROOT / ".cache"
-    h = hashlib.sha256(code_digest().encode())
-    h.update(json.dumps(scene.to_dict(), sort_keys=True).encode())
-    h.update(json.dumps(asdict(exploration), sort_keys=True, default=str).encode())
-    h.update(str(seed).encode())
-    folder = root / "recordings" / f"{scene.name}-{h.hexdigest()[:16]}"
-    done = folder / "exploration_summary.json"
-    if not done.exists():
-        partial = folder.with_name(folder.name + ".partial")
-        shutil.rmtree(partial, ignore_errors=True)  # an interrupted run restarts its house
-        result = explore(scene, exploration, recording_dir=partial, seed=seed, progress=progress)
-        summary = {"coverage": result.coverage, "path_length_m": result.path_length, "n_frames": result.n_frames,
-                   "stop_reason": result.stop_reason, "duration_s": result.duration_s,
-                   "path": np.round(np.asarray(result.path), 3).tolist()}
-        atomic_write_text(partial / "exploration_summary.json", json.dumps(summary, indent=1))
-        shutil.rmtree(folder, ignore_errors=True)
-        partial.rename(folder)
-    return folder, json.loads(done.read_text())
-
-
-def map_scene(scene, exploration=None, mapping: MappingConfig | None = None, encoder=None, seed: int = 0,
-              cache_dir=None, progress: bool = True) -> dict:
-    """Explore a house and build its memory, reusing cached recordings and maps.
-
-    The recording is keyed by the scene's content, the exploration config and the seed
-    (:func:`record_scene`); the map by the recording's content, the mapping config and the
-    encoder (:func:`cached_map`).
-
-    Parameters
-    ----------
-    scene : Scene
-    exploration : lognav.explore.frontier.ExplorationConfig, optional
-    mapping : MappingConfig, optional
-    encoder : Encoder or name, optional
-    seed : int
-        Seed of the exploration start pose.
-    cache_dir : path, optional
-        Root of the caches (default ``<repo>/.cache``).
-
-    Returns
-    -------
-    dict
-        ``bundle``, ``bundle_path``, ``recording`` (folder), ``exploration`` (the summary
-        written beside the recording: coverage, path length, frames, durations).
-    """
-    root = Path(cache_dir) if cache_dir else REPO_ROOT / ".cache"
-    folder, summary = record_scene(scene, exploration, seed, cache_dir, progress)
-    bundle, path = cached_map(folder, encoder, mapping, cache_dir=root / "maps", progress=progress)
-    return {"bundle": bundle, "bundle_path": path, "recording": folder, "exploration": summary}

@@ -7,17 +7,26 @@ as *free*. A cell is occupied once it collected ``min_hits`` hits, free when it 
 not occupied, unknown otherwise. The map grows as frames arrive.
 
 Grid frame: cell ``(row, col)`` has its centre at ``origin + ((col + 0.5) * res, (row + 0.5) * res)``
-(the same convention as :class:`lognav.sim.navigability.NavGrid`).
+(the same convention as :class:`lognav.scenes.navigability.NavGrid`).
 """
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from scipy import ndimage
 
+from ..embodiment import EMBODIMENT
+from ..grid import GridFrame
+from ..sim.camera import backproject_grid
+
 UNKNOWN, FREE, OCCUPIED = -1, 0, 1
+DEPTH_COLUMNS = 160
+"""Depth columns per frame the robot maps (and plans) on, whatever the image width: 160 keeps a
+cell-sized angular step at the depth range's far end and costs ~5 ms a frame."""
 
 
 @dataclass(frozen=True)
@@ -28,14 +37,14 @@ class OccupancyConfig:
     """Cell size [m]."""
     floor_band: float = 0.08
     """Points lower than this are floor [m]."""
-    agent_height: float = 0.88
+    agent_height: float = EMBODIMENT.height
     """Points higher than this do not block the robot [m]."""
     min_hits: int = 2
     """Obstacle hits before a cell counts as occupied (rejects single stray points)."""
-    pixel_stride: int = 4
-    """Use every n-th pixel row and column of a 640 px wide image (scaled with the width, so a
-    smaller image keeps the same angular sampling)."""
-    agent_radius: float = 0.18
+    pixel_stride: int | None = None
+    """Use every n-th pixel row and column of the depth image, as given (never rescaled);
+    ``None``: ``width // DEPTH_COLUMNS`` of each image (at least 1), the one stride rule."""
+    agent_radius: float = EMBODIMENT.radius
     """Robot radius used by :meth:`OccupancyMap.traversable` [m]."""
     margin: float = 2.0
     """Grid grows by at least this much beyond the observed extent [m]."""
@@ -43,6 +52,37 @@ class OccupancyConfig:
     """Points in this height band [m] are *overhead structure*: over a cell the robot can pass,
     a door's lintel (interior doors are at most about 2.1 m high, ceilings at least about 2.5 m),
     which marks a doorway even where no jamb geometry does (a door filling a whole wall)."""
+
+
+    @classmethod
+    def for_width(cls, width: int, **changes) -> "OccupancyConfig":
+        """The config for ``width`` px images: ``pixel_stride = width // DEPTH_COLUMNS`` (at least 1)."""
+        return cls(pixel_stride=max(1, int(width) // DEPTH_COLUMNS), **changes)
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "OccupancyConfig":
+        """Inverse of ``dataclasses.asdict`` (JSON turns the band tuple into a list)."""
+        data = dict(data)
+        if "overhead_band" in data:
+            data["overhead_band"] = tuple(data["overhead_band"])
+        return cls(**data)
+
+
+def recording_occupancy_config(rec) -> OccupancyConfig:
+    """The occupancy config a recording was explored with (its ``exploration.json``), else
+    :meth:`OccupancyConfig.for_width` of its images: a map rebuilt from a recording is then the map
+    the robot planned on.
+
+    Parameters
+    ----------
+    rec : lognav.io.recording.Recording
+    """
+    info = Path(rec.folder) / "exploration.json"
+    if info.exists():
+        occupancy = json.loads(info.read_text()).get("config", {}).get("occupancy")
+        if occupancy:
+            return OccupancyConfig.from_dict(occupancy)
+    return OccupancyConfig.for_width(rec.width)
 
 
 class OccupancyMap:
@@ -97,15 +137,18 @@ class OccupancyMap:
             setattr(self, name, grown)
         self.origin = new_origin
 
+    @property
+    def frame(self) -> GridFrame:
+        """Where the grid lies now (:class:`lognav.grid.GridFrame`; it grows as frames arrive)."""
+        return GridFrame.of(self.origin, self.resolution, self.shape)
+
     def to_cells(self, xy: np.ndarray) -> np.ndarray:
         """(n, 2) int ``(row, col)`` of world points ``xy`` (n, 2) [m]."""
-        rc = np.floor((np.asarray(xy) - self.origin) / self.resolution).astype(int)
-        return rc[:, ::-1]
+        return self.frame.to_cells(xy)
 
     def to_world(self, cells) -> np.ndarray:
         """(n, 2) float [m]: centres of ``cells`` (n, 2) int ``(row, col)``."""
-        cells = np.asarray(cells).reshape(-1, 2)
-        return self.origin + (cells[:, ::-1] + 0.5) * self.resolution
+        return self.frame.to_world(cells)
 
     def integrate(self, depth: np.ndarray, intrinsics: np.ndarray, world_T_cam: np.ndarray) -> None:
         """Fold one depth frame into the map.
@@ -117,18 +160,8 @@ class OccupancyMap:
         world_T_cam : (4, 4) float
         """
         cfg = self.config
-        s = max(1, int(round(cfg.pixel_stride * depth.shape[1] / 640)))
-        d = depth[::s, ::s]
-        h, w = d.shape
-        v, u = np.mgrid[0:h, 0:w]
-        u = u * s + 0.5 * s
-        v = v * s + 0.5 * s
-        z = d
-        x = (u - intrinsics[0, 2]) / intrinsics[0, 0] * z
-        y = (v - intrinsics[1, 2]) / intrinsics[1, 1] * z
-        p_cam = np.stack([x, y, z], -1)
-        p_world = p_cam @ world_T_cam[:3, :3].T + world_T_cam[:3, 3]
-        valid = z > 0
+        stride = cfg.pixel_stride or max(1, depth.shape[1] // DEPTH_COLUMNS)
+        p_world, valid, _, _ = backproject_grid(depth, intrinsics, world_T_cam, stride)
         obstacle = valid & (p_world[..., 2] > cfg.floor_band) & (p_world[..., 2] < cfg.agent_height)
         floor = valid & (p_world[..., 2] <= cfg.floor_band)
         overhead = valid & (p_world[..., 2] >= cfg.overhead_band[0]) & (p_world[..., 2] <= cfg.overhead_band[1])

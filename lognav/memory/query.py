@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..categories import OBJECT_CATEGORIES
 from ..errors import LognavError
 
 
@@ -211,6 +212,5 @@ class GoalQuery:
 
 
 def _default_captions() -> tuple:
-    from ..categories import OBJECT_CATEGORIES
 
     return tuple(f"a {c}" for c in OBJECT_CATEGORIES) + ("a wall", "a floor")

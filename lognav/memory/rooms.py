@@ -55,6 +55,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import ndimage
 
+from ..grid import GridFrame
 from .occupancy import FREE, OCCUPIED, OccupancyMap
 
 
@@ -163,15 +164,18 @@ class Segmentation:
     def region_ids(self) -> list[int]:
         return [int(v) for v in np.unique(self.labels) if v > 0]
 
+    @property
+    def frame(self) -> GridFrame:
+        """Where the label image lies in the world (:class:`lognav.grid.GridFrame`)."""
+        return GridFrame.of(self.origin, self.resolution, self.labels.shape)
+
     def to_world(self, cells) -> np.ndarray:
         """(n, 2) float [m]: centres of ``cells`` (n, 2) int ``(row, col)``."""
-        cells = np.asarray(cells).reshape(-1, 2)
-        return self.origin + (cells[:, ::-1] + 0.5) * self.resolution
+        return self.frame.to_world(cells)
 
     def to_cells(self, xy) -> np.ndarray:
         """(n, 2) int ``(row, col)`` of world points ``xy`` (n, 2) [m]."""
-        rc = np.floor((np.asarray(xy, float).reshape(-1, 2) - self.origin) / self.resolution).astype(int)
-        return rc[:, ::-1]
+        return self.frame.to_cells(xy)
 
 
 # -- small array helpers ---------------------------------------------------------------------------

@@ -43,7 +43,7 @@ from scipy import ndimage
 
 from ..categories import ROOM_TYPES
 from ..errors import LognavError
-from ..scenes.model import atomic_write_text
+from ..io.atomic import atomic_write_text
 from .occupancy import FREE, OccupancyMap
 from .rooms import RoomSegConfig, segment_regions
 

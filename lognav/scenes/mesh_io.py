@@ -31,10 +31,16 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from ..categories import OBJECT_CATEGORIES, STRUCTURE_CLASSES, semantic_id, semantic_name
+from ..categories import (
+    OBJECT_CATEGORIES,
+    STRUCTURE_CLASSES,
+    semantic_id,
+    semantic_name,
+)
 from ..errors import SceneFormatError
+from ..io.atomic import atomic_write_bytes, atomic_write_text
 from .geometry import LabelledMesh, scene_mesh
-from .model import Door, Room, Scene, SceneObject, atomic_write_bytes
+from .model import Door, Room, Scene, SceneObject
 
 
 def export_mesh(scene_or_mesh, path, ceiling: bool = False) -> Path:
@@ -225,7 +231,6 @@ def load_user_scene(mesh_path, rooms_path, name: str | None = None) -> tuple[Sce
 
 def write_rooms_json(scene: Scene, path) -> Path:
     """Write a scene's floor plan in the rooms JSON format above (the companion of an exported mesh)."""
-    from .model import atomic_write_text
 
     spec = {
         "format": "lognav-rooms", "version": 1,

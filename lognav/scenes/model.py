@@ -14,8 +14,6 @@ faces), ``+z`` up; ``size = (width, depth, height)`` is its bounding box in that
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -23,6 +21,7 @@ import numpy as np
 
 from ..categories import check_category, check_room_type
 from ..errors import SceneError, SceneFormatError
+from ..io.atomic import atomic_write_text
 
 SCENE_FORMAT_VERSION = 1
 
@@ -350,27 +349,3 @@ class Scene:
         except json.JSONDecodeError as exc:
             raise SceneFormatError(path, "<file>", f"not valid JSON ({exc})") from exc
         return cls.from_dict(data, source=str(path))
-
-
-def atomic_write_text(path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and a rename (never a half-written file)."""
-    atomic_write_bytes(path, text.encode())
-
-
-def atomic_write_bytes(path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file in the same folder and ``os.replace``."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        # mkstemp creates 0600 files; give the result the usual permissions of a new file
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise

@@ -14,11 +14,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from shapely.geometry import Polygon, box as shapely_box
+from shapely.geometry import Polygon
+from shapely.geometry import box as shapely_box
 from shapely.ops import unary_union
 
 from ..errors import SceneError
 from .model import Door, Room, Scene, SceneObject, Wall
+from .navigability import NavGrid
 from .palette import draw_color
 
 WALL_THICKNESS = 0.1
@@ -430,8 +432,6 @@ def generate_house(seed: int, n_rooms: int | None = None, config: HouseConfig | 
     SceneError
         If no reachable layout was found in ``config.max_attempts`` sub-seeds.
     """
-    from ..sim.navigability import NavGrid
-
     cfg = config or HouseConfig()
     if n_rooms is not None and not (1 <= n_rooms <= 40):
         raise ValueError(f"n_rooms must be between 1 and 40, got {n_rooms}")
@@ -461,7 +461,7 @@ def unreachable_rooms(scene: Scene, grid) -> list[str]:
     from skimage.draw import polygon as fill_polygon
 
     for room in scene.rooms:
-        rc = (room.polygon - grid.origin) / grid.resolution - 0.5
+        rc = grid.frame.to_fractional(room.polygon)
         rr, cc = fill_polygon(rc[:, 1], rc[:, 0], grid.shape)
         if not comp[rr, cc].any():
             bad.append(room.room_id)

@@ -51,6 +51,7 @@ from shapely.ops import nearest_points
 
 from ..categories import ROOM_TYPES
 from ..errors import SceneFormatError
+from ..grid import wrap_angle
 from .model import Door, Room, Scene, SceneObject, Wall
 from .palette import draw_color
 
@@ -523,16 +524,12 @@ def _clamp_on_parent(center, yaw, w, d, parent: SceneObject) -> np.ndarray:
     return parent.position[:2] + R @ local
 
 
-def _wrap(angle: float) -> float:
-    return float((angle + math.pi) % (2 * math.pi) - math.pi)
-
-
 def _thor_yaw(theta_deg: float) -> float:
     """Our yaw [rad] for a THOR yaw [deg]; snaps float noise (89.9999...) to the exact right angle."""
     q = round(theta_deg / 90.0) * 90.0
     if abs(theta_deg - q) < 1e-3:
         theta_deg = q
-    return _wrap(-math.radians(theta_deg))
+    return wrap_angle(-math.radians(theta_deg))
 
 
 # -- the importer ----------------------------------------------------------------------------------
@@ -906,5 +903,5 @@ def _agent_start(data: dict):
     except (KeyError, TypeError, ValueError, AttributeError):
         return None
     # THOR's agent looks along its local +z, i.e. (sin theta, cos theta) on our floor
-    return {"xy": [x, z], "heading": _wrap(math.pi / 2 - math.radians(theta)),
+    return {"xy": [x, z], "heading": wrap_angle(math.pi / 2 - math.radians(theta)),
             "heading_convention": "radians CCW from +x of the direction the agent faces"}

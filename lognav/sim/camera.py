@@ -18,12 +18,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..embodiment import EMBODIMENT
 from ..errors import PoseError
 from ..scenes.geometry import LabelledMesh, scene_mesh
 from ..scenes.model import Scene
 
-AGENT_CAMERA_HEIGHT = 0.88
-"""Camera height above the floor [m] (habitat ObjectNav agent)."""
+AGENT_CAMERA_HEIGHT = EMBODIMENT.camera_height
+"""Camera height above the floor [m] (:data:`lognav.embodiment.EMBODIMENT`)."""
 
 
 @dataclass(frozen=True)
@@ -186,22 +187,47 @@ class Camera:
         return Observation(rgb, depth, semantic, instance, np.asarray(world_T_cam, float), K)
 
 
-def backproject(depth: np.ndarray, intrinsics: np.ndarray, world_T_cam: np.ndarray) -> np.ndarray:
-    """Lift valid depth pixels to world points.
+def backproject_grid(depth: np.ndarray, intrinsics: np.ndarray, world_T_cam: np.ndarray, stride: int = 1):
+    """Lift every ``stride``-th pixel row and column to the world, keeping the image layout.
+
+    The one back-projection of the package: each sampled pixel ``(v, u)`` is lifted along the ray
+    through its own centre ``(u + 0.5, v + 0.5)``, the ray the renderer cast for it.
+
+    Parameters
+    ----------
+    depth : (h, w) float [m], z-depth, 0 = invalid
+    intrinsics : (3, 3) float [px]
+    world_T_cam : (4, 4) float
+    stride : int
+        Sample every ``stride``-th row and column, starting at pixel (0, 0).
+
+    Returns
+    -------
+    p_world : (h', w', 3) float, world frame [m] (garbage where ``valid`` is False)
+    valid : (h', w') bool, depth > 0
+    v, u : (h', w') int, the pixel row and column of each sample
+    """
+    stride = max(1, int(stride))
+    v, u = np.mgrid[0:depth.shape[0]:stride, 0:depth.shape[1]:stride]
+    z = depth[v, u]
+    p_cam = np.stack([(u + 0.5 - intrinsics[0, 2]) / intrinsics[0, 0] * z,
+                      (v + 0.5 - intrinsics[1, 2]) / intrinsics[1, 1] * z, z], axis=-1)
+    return p_cam @ world_T_cam[:3, :3].T + world_T_cam[:3, 3], z > 0, v, u
+
+
+def backproject(depth: np.ndarray, intrinsics: np.ndarray, world_T_cam: np.ndarray, stride: int = 1) -> np.ndarray:
+    """Lift valid depth pixels (every ``stride``-th row and column) to world points.
 
     Parameters
     ----------
     depth : (h, w) float [m], z-depth, 0 = invalid
     intrinsics : (3, 3) float
     world_T_cam : (4, 4) float
+    stride : int
 
     Returns
     -------
-    p_world : (n, 3) float, world frame [m], one per pixel with depth > 0 (row-major order)
+    p_world : (n, 3) float, world frame [m], one per sampled pixel with depth > 0 (row-major order)
     """
-    v, u = np.nonzero(depth > 0)
-    z = depth[v, u]
-    x = (u + 0.5 - intrinsics[0, 2]) / intrinsics[0, 0] * z
-    y = (v + 0.5 - intrinsics[1, 2]) / intrinsics[1, 1] * z
-    p_cam = np.stack([x, y, z], axis=1)
-    return p_cam @ world_T_cam[:3, :3].T + world_T_cam[:3, 3]
+    p_world, valid, _, _ = backproject_grid(depth, intrinsics, world_T_cam, stride)
+    return p_world[valid]

@@ -1,6 +1,6 @@
 """Robot motion: a planar pose moved by discrete actions or by following waypoints.
 
-Collision is checked against the ground-truth :class:`~lognav.sim.navigability.NavGrid`, in which
+Collision is checked against the ground-truth :class:`~lognav.scenes.navigability.NavGrid`, in which
 the agent's radius is already accounted for: the robot's centre may only be on traversable cells.
 A blocked move stops at the last free point along the way (no sliding), like a real base whose
 bumper triggers.
@@ -13,18 +13,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import PoseError
+from ..grid import wrap_angle
+from ..scenes.navigability import NavGrid
 from .camera import AGENT_CAMERA_HEIGHT, camera_pose
-from .navigability import NavGrid
 
 FORWARD_STEP = 0.25
 """Habitat ObjectNav forward action [m]."""
 TURN_ANGLE = np.deg2rad(30.0)
 """Habitat ObjectNav turn action [rad]."""
-
-
-def wrap_angle(angle: float) -> float:
-    """Angle wrapped to ``[-pi, pi)`` [rad]."""
-    return float((angle + np.pi) % (2 * np.pi) - np.pi)
 
 
 @dataclass

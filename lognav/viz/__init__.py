@@ -3,10 +3,29 @@
 ``lognav.viz`` depends on the core library; the core never imports it.
 """
 
-from .browser import ChromiumNotFoundError, find_chromium, image_stats, is_blank, screenshot_html, screenshot_url
-from .memory_views import field_point_cloud_html, plot_graph, plot_occupancy, plot_query, semantic_colors
+from .browser import (
+    ChromiumNotFoundError,
+    find_chromium,
+    image_stats,
+    is_blank,
+    screenshot_html,
+    screenshot_url,
+)
+from .memory_views import (
+    field_point_cloud_html,
+    plot_graph,
+    plot_occupancy,
+    plot_query,
+    semantic_colors,
+)
 from .meshcat_view import SceneViewer, save_static_html, static_html
-from .topdown import CATEGORY_COLORS, ROOM_COLORS, plot_observation, plot_topdown, save_figure
+from .topdown import (
+    CATEGORY_COLORS,
+    ROOM_COLORS,
+    plot_observation,
+    plot_topdown,
+    save_figure,
+)
 
 __all__ = [
     "CATEGORY_COLORS", "ROOM_COLORS", "ChromiumNotFoundError", "SceneViewer", "field_point_cloud_html",

@@ -7,7 +7,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..categories import OBJECT_CATEGORIES
-from ..memory.occupancy import FREE, OCCUPIED, UNKNOWN
+from ..memory.occupancy import FREE, OCCUPIED
+from .meshcat_view import SceneViewer
 from .topdown import CATEGORY_COLORS, ROOM_COLORS
 
 ENTRANCE_COLOR = (0.5, 0.5, 0.5)
@@ -133,7 +134,6 @@ def semantic_colors(bundle, encoder, categories=OBJECT_CATEGORIES) -> tuple[np.n
 
 def field_point_cloud_html(bundle, encoder, path, provenance: dict | None = None):
     """A self-contained meshcat page of P* coloured by the field's semantic head; returns the path."""
-    from .meshcat_view import SceneViewer
 
     _, colors = semantic_colors(bundle, encoder)
     with SceneViewer() as viewer:

@@ -30,8 +30,9 @@ import time
 import numpy as np
 
 from ..categories import STRUCTURE_CLASSES
+from ..io.atomic import atomic_write_text
 from ..scenes.geometry import LabelledMesh, scene_mesh
-from ..scenes.model import Scene, atomic_write_text
+from ..scenes.model import Scene
 
 LOOPBACK = "127.0.0.1"
 

@@ -15,9 +15,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..categories import OBJECT_CATEGORIES, ROOM_TYPES, STRUCTURE_CLASSES, CATEGORY_OFFSET
+from ..categories import (
+    CATEGORY_OFFSET,
+    OBJECT_CATEGORIES,
+    ROOM_TYPES,
+    STRUCTURE_CLASSES,
+)
+from ..io.atomic import atomic_write_bytes
 from ..scenes.geometry import wall_boxes
-from ..scenes.model import Scene, atomic_write_bytes
+from ..scenes.model import Scene
 
 ROOM_COLORS: dict[str, tuple] = {
     "bedroom": (0.80, 0.87, 0.97),
@@ -88,7 +94,7 @@ def plot_topdown(scene: Scene, grid=None, ax=None, path=None, start=None, goal_i
     Parameters
     ----------
     scene : Scene
-    grid : lognav.sim.navigability.NavGrid, optional
+    grid : lognav.scenes.navigability.NavGrid, optional
         Shade its traversable cells (light green).
     ax : matplotlib.axes.Axes, optional
         Draw into it; a new :class:`~matplotlib.figure.Figure` is made otherwise.
@@ -107,7 +113,8 @@ def plot_topdown(scene: Scene, grid=None, ax=None, path=None, start=None, goal_i
         World frame, x right, y up, equal aspect, metres; see the module docstring for the artist gids.
     """
     from matplotlib.collections import LineCollection
-    from matplotlib.patches import FancyArrow, Patch, Polygon as PolygonPatch
+    from matplotlib.patches import FancyArrow, Patch
+    from matplotlib.patches import Polygon as PolygonPatch
 
     if ax is None:
         ax = _new_axes(scene)

@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import LognavError
-from ..scenes.model import atomic_write_bytes, atomic_write_text
+from .atomic import atomic_write_bytes, atomic_write_text
 
 FORMAT = "lognav-recording"
 VERSION = 1
@@ -136,7 +136,7 @@ class Recording:
         self.folder = Path(folder)
         meta_path = self.folder / "meta.json"
         if not meta_path.exists():
-            raise RecordingError(f"{self.folder}: no meta.json; is this a lognav recording folder? (see lognav.explore.recording)")
+            raise RecordingError(f"{self.folder}: no meta.json; is this a lognav recording folder? (see lognav.io.recording)")
         try:
             self.meta = json.loads(meta_path.read_text())
         except json.JSONDecodeError as exc:

@@ -27,9 +27,11 @@ import numpy as np
 from scipy import ndimage
 
 from ..categories import STRUCTURE_CLASSES
+from ..embodiment import EMBODIMENT
 from ..errors import PoseError, SceneError
-from ..scenes.geometry import LabelledMesh, scene_mesh
-from ..scenes.model import Scene
+from ..grid import GridFrame
+from .geometry import LabelledMesh, scene_mesh
+from .model import Scene
 
 # One direction of each undirected move: 4 unit/diagonal moves and 4 knight moves.
 _HALF_OFFSETS = ((0, 1), (1, 0), (1, 1), (1, -1), (1, 2), (2, 1), (2, -1), (1, -2))
@@ -39,9 +41,9 @@ _HALF_OFFSETS = ((0, 1), (1, 0), (1, 1), (1, -1), (1, 2), (2, 1), (2, -1), (1, -
 class AgentConfig:
     """The embodiment (habitat ObjectNav agent)."""
 
-    radius: float = 0.18
+    radius: float = EMBODIMENT.radius
     """Agent radius [m]."""
-    height: float = 0.88
+    height: float = EMBODIMENT.height
     """Agent height [m]; geometry above it does not block."""
     floor_clearance: float = 0.05
     """Geometry lower than this above the floor (rugs, thresholds) does not block [m]."""
@@ -90,23 +92,23 @@ class NavGrid:
             )
 
     # -- frames ---------------------------------------------------------------------------------
+    @property
+    def frame(self) -> GridFrame:
+        """Where the grid lies in the world (:class:`lognav.grid.GridFrame`)."""
+        return GridFrame.of(self.origin, self.resolution, self.shape)
+
     def to_cell(self, xy) -> tuple[int, int]:
         """(row, col) of the cell containing the 2D world point ``xy`` [m]."""
-        col = int(np.floor((xy[0] - self.origin[0]) / self.resolution))
-        row = int(np.floor((xy[1] - self.origin[1]) / self.resolution))
-        return row, col
+        row, col = self.frame.to_cells(xy)[0]
+        return int(row), int(col)
 
     def to_world(self, cells) -> np.ndarray:
         """(n, 2) float [m]: world centres of ``cells`` given as (n, 2) int ``(row, col)``."""
-        cells = np.asarray(cells).reshape(-1, 2)
-        return self.origin + (cells[:, ::-1] + 0.5) * self.resolution
+        return self.frame.to_world(cells)
 
     def cell_centers(self) -> tuple[np.ndarray, np.ndarray]:
         """World x and y of every cell centre, each (rows, cols) float [m]."""
-        rows, cols = self.shape
-        xs = self.origin[0] + (np.arange(cols) + 0.5) * self.resolution
-        ys = self.origin[1] + (np.arange(rows) + 0.5) * self.resolution
-        return np.meshgrid(xs, ys)
+        return self.frame.cell_centers()
 
     def in_grid(self, cell) -> bool:
         return 0 <= cell[0] < self.shape[0] and 0 <= cell[1] < self.shape[1]
@@ -122,7 +124,7 @@ class NavGrid:
 
         inside = np.zeros(self.shape, bool)
         for room in self.scene.rooms:
-            rc = (room.polygon - self.origin) / self.resolution - 0.5
+            rc = self.frame.to_fractional(room.polygon)
             rr, cc = fill_polygon(rc[:, 1], rc[:, 0], self.shape)
             inside[rr, cc] = True
         return inside
@@ -156,7 +158,7 @@ class NavGrid:
                 continue
             pts = np.concatenate([segs.reshape(-1, 2), np.zeros((segs.size // 2, 1)), np.ones((segs.size // 2, 1))], 1)
             xy = (pts @ transform.T)[:, :2].reshape(-1, 2, 2)
-            rc = (xy - self.origin) / self.resolution - 0.5
+            rc = self.frame.to_fractional(xy)
             for (c0, r0), (c1, r1) in np.round(rc).astype(int):
                 rr, cc = line(r0, c0, r1, c1)
                 keep = (rr >= 0) & (rr < self.shape[0]) & (cc >= 0) & (cc < self.shape[1])

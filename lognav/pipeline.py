@@ -1,0 +1,123 @@
+"""From a house to its scene memory: explore it, keep the recording, build the map bundle.
+
+This layer sits above :mod:`lognav.explore` (which records) and :mod:`lognav.memory` (which maps
+a recording and never explores), so neither imports the other for orchestration. Both steps are
+cached by content under the cache root (:mod:`lognav.io.cache`): the recording by the scene, the
+exploration config, the seed and the core library's source; the map by the recording's files,
+the mapping config, the encoder and the source (:func:`lognav.memory.mapping.cached_map`).
+
+Usage::
+
+    from lognav.pipeline import map_scene
+    mapped = map_scene(scene)          # MappedScene: recording folder, bundle, timings
+    mapped.bundle.graph                # the topometric graph G (JSON form)
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .explore.frontier import ExplorationConfig, explore
+from .io.atomic import atomic_write_text
+from .io.cache import cache_root
+from .memory.mapping import MappingConfig, cached_map
+from .provenance import code_digest
+
+
+@dataclass
+class MappedScene:
+    """A house explored and mapped.
+
+    Attributes
+    ----------
+    scene_name : str
+    recording : Path
+        The posed RGB-D recording folder (:mod:`lognav.io.recording`).
+    bundle : lognav.memory.bundle.MapBundle
+        The scene memory: occupancy, G, the field, P*.
+    bundle_path : Path
+        Where the bundle is cached.
+    exploration : dict
+        The exploration summary kept beside the recording: ``coverage``, ``path_length_m``,
+        ``n_frames``, ``stop_reason``, ``duration_s``, ``path`` ((n, 2) world frame [m]).
+    timings : dict
+        Seconds: ``explore`` and every mapping stage (``frames``, ``tracks``, ``graph``,
+        ``targets``, ``field``, ``total``), as measured when each was built (not when reloaded).
+    """
+
+    scene_name: str
+    recording: Path
+    bundle: object
+    bundle_path: Path
+    exploration: dict
+    timings: dict = field(default_factory=dict)
+
+
+def record_scene(scene, exploration: ExplorationConfig | None = None, seed: int = 0, cache_dir=None,
+                 progress: bool = True) -> tuple[Path, dict]:
+    """Explore a house once and keep its recording, keyed by the scene, the config, the seed and
+    the core library's source.
+
+    Parameters
+    ----------
+    scene : Scene
+    exploration : ExplorationConfig, optional
+    seed : int
+        Seed of the exploration start pose.
+    cache_dir : path, optional
+        Cache root (default :func:`lognav.io.cache.cache_root`); the recording goes to its
+        ``recordings/`` folder.
+
+    Returns
+    -------
+    (Path of the recording folder, dict exploration summary: coverage, path length, frames, ...)
+    """
+    exploration = exploration or ExplorationConfig()
+    h = hashlib.sha256(code_digest().encode())
+    h.update(json.dumps(scene.to_dict(), sort_keys=True).encode())
+    h.update(json.dumps(asdict(exploration), sort_keys=True, default=str).encode())
+    h.update(str(seed).encode())
+    folder = cache_root(cache_dir) / "recordings" / f"{scene.name}-{h.hexdigest()[:16]}"
+    done = folder / "exploration_summary.json"
+    if not done.exists():
+        partial = folder.with_name(folder.name + ".partial")
+        shutil.rmtree(partial, ignore_errors=True)  # an interrupted run restarts its house
+        result = explore(scene, exploration, recording_dir=partial, seed=seed, progress=progress)
+        summary = {"coverage": result.coverage, "path_length_m": result.path_length, "n_frames": result.n_frames,
+                   "stop_reason": result.stop_reason, "duration_s": result.duration_s,
+                   "path": np.round(np.asarray(result.path), 3).tolist()}
+        atomic_write_text(partial / "exploration_summary.json", json.dumps(summary, indent=1))
+        shutil.rmtree(folder, ignore_errors=True)
+        partial.rename(folder)
+    return folder, json.loads(done.read_text())
+
+
+def map_scene(scene, exploration: ExplorationConfig | None = None, mapping: MappingConfig | None = None,
+              encoder=None, seed: int = 0, cache_dir=None, progress: bool = True) -> MappedScene:
+    """Explore a house and build its memory, reusing cached recordings and maps.
+
+    Parameters
+    ----------
+    scene : Scene
+    exploration : ExplorationConfig, optional
+    mapping : MappingConfig, optional
+    encoder : Encoder or name, optional
+    seed : int
+        Seed of the exploration start pose.
+    cache_dir : path, optional
+        Cache root (default :func:`lognav.io.cache.cache_root`).
+
+    Returns
+    -------
+    MappedScene
+    """
+    folder, summary = record_scene(scene, exploration, seed, cache_dir, progress)
+    bundle, path = cached_map(folder, encoder, mapping, cache_dir=cache_root(cache_dir) / "maps", progress=progress)
+    timings = {"explore": summary.get("duration_s"), **bundle.metadata.get("durations_s", {})}
+    return MappedScene(scene.name, folder, bundle, path, summary, timings)
