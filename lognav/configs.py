@@ -10,10 +10,17 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from .embodiment import EMBODIMENT
+from .embodiment import EMBODIMENT, Embodiment
+from .encoders.crops import CropConfig
+from .encoders.image_tower import TowerConfig
+from .encoders.train import TrainConfig
+from .explore.config import ExplorationConfig
 from .memory.field import FieldConfig
+from .memory.mapping import MappingConfig
 from .memory.occupancy import OccupancyConfig
 from .memory.query import QueryConfig
+from .memory.rooms import RoomSegConfig
+from .memory.topology import TopologyConfig
 from .scenes.navigability import AgentConfig
 from .scenes.procedural import HouseConfig
 from .sim.camera import CameraConfig
@@ -42,13 +49,26 @@ QUERY_CONFIGS = {
 DEFAULTS = {
     "embodiment": EMBODIMENT,
     "agent": AgentConfig(),
-    "camera": CameraConfig(),
     "house": HouseConfig(),
+    "camera": CameraConfig(),
+    "exploration": ExplorationConfig(),
     "occupancy": OccupancyConfig(),
+    "room_segmentation": RoomSegConfig(),
+    "topology": TopologyConfig(),
+    "mapping": MappingConfig(),
     "field": FIELD_CONFIGS["default"],
     "query": QUERY_CONFIGS["default"],
+    "crops": CropConfig(),
+    "image_tower": TowerConfig(),
+    "image_tower_training": TrainConfig(),
 }
-"""The default config of each stage."""
+"""The default config of every stage, in pipeline order. Configs nest where one stage runs
+another (``MappingConfig.field`` is a :class:`FieldConfig`, ``MappingConfig.occupancy`` an
+:class:`OccupancyConfig` or None for the recording's own)."""
+
+CONFIG_TYPES = (Embodiment, AgentConfig, HouseConfig, CameraConfig, ExplorationConfig, OccupancyConfig, RoomSegConfig,
+                TopologyConfig, MappingConfig, FieldConfig, QueryConfig, CropConfig, TowerConfig, TrainConfig)
+"""Every config dataclass of the package (``tests/test_configs.py`` checks none is missing)."""
 
 
 def get(registry: dict, name: str):

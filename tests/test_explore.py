@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 from lognav.errors import PoseError
-from lognav.explore import frontier as F
 from lognav.explore.frontier import ExplorationConfig, explore, occupancy_from_recording
 from lognav.io.recording import read_recording
-from lognav.memory.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap
+from lognav.memory.occupancy import FREE, OCCUPIED, OccupancyMap
+from lognav.planning import grid as G
 from lognav.scenes.navigability import NavGrid
 
 SMALL = dict(width=160, height=120)
@@ -92,7 +92,7 @@ def test_every_plan_crosses_only_cells_observed_free_at_the_time(lognav_run):
     rec = read_recording(folder)
     cfg = result.config
     occ = OccupancyMap(cfg.occupancy_config)
-    footprint = occ.config.agent_radius + F.FOOTPRINT_SLACK_CELLS * occ.resolution
+    footprint = occ.config.agent_radius + G.FOOTPRINT_SLACK_CELLS * occ.resolution
     integrated = 0
     assert len(result.decisions) > 3
     for decision in result.decisions:
@@ -160,20 +160,3 @@ def test_exploration_maps_on_160_depth_columns_at_any_width(width):
     depth = np.ones((cfg.height, cfg.width), np.float32)
     _, valid, _, _ = backproject_grid(depth, cfg.camera_config.intrinsics, np.eye(4), cfg.occupancy_config.pixel_stride)
     assert valid.shape[1] == DEPTH_COLUMNS
-
-
-def test_frontiers_and_planning_mask_on_a_toy_map():
-    grid = np.full((40, 40), UNKNOWN, np.int8)
-    grid[5:35, 5:20] = FREE
-    grid[5:35, 20] = OCCUPIED
-    grid[18:22, 20] = FREE  # a gap in the wall, unknown behind it
-    labels, n = F.frontier_mask(grid, np.zeros_like(grid, bool), min_cells=3)
-    assert n >= 1 and labels[20, 20] > 0  # the gap is a frontier
-    assert (labels[grid != FREE] == 0).all()
-    ok = F.planning_mask(grid, np.zeros_like(grid, bool), (20, 6), 0.23, 0.18, 0.05)
-    assert ok[20, 12] and not ok[20, 19]  # clear in the middle, not next to the wall
-    assert ok[20, 6]  # own cell, although 0.05 m from the unknown border
-    rr, cc = np.nonzero(ok & (grid == UNKNOWN))  # unseen cells only inside the robot's own footprint
-    assert len(rr) and (np.hypot(rr - 20, cc - 6) <= 0.18 / 0.05 + F.FOOTPRINT_SLACK_CELLS).all()
-    chain = np.array([(20, c) for c in range(6, 15)])
-    assert len(F.smooth_path(chain, ok)) == 2

@@ -10,7 +10,7 @@ import networkx as nx
 import pytest
 
 LOGNAV = Path(__file__).resolve().parent.parent / "lognav"
-PUBLIC = ("scenes", "sim", "memory", "explore", "eval", "io", "encoders")
+PUBLIC = ("scenes", "sim", "memory", "explore", "eval", "io", "encoders", "planning")
 
 
 @pytest.mark.parametrize("name", PUBLIC)

@@ -11,8 +11,9 @@ from .frontier import (
     POLICIES,
     ExplorationConfig,
     ExplorationResult,
+    FrontierExplorer,
     explore,
     occupancy_from_recording,
 )
 
-__all__ = ["POLICIES", "ExplorationConfig", "ExplorationResult", "explore", "occupancy_from_recording"]
+__all__ = ["POLICIES", "ExplorationConfig", "ExplorationResult", "FrontierExplorer", "explore", "occupancy_from_recording"]
