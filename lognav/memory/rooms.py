@@ -51,6 +51,7 @@ Grid frame: the occupancy map's (``cell (row, col)`` centre at ``origin + ((col 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 from scipy import ndimage
@@ -546,10 +547,34 @@ def _lintel_gaps(lintel: np.ndarray, occ: np.ndarray, free: np.ndarray, res: flo
     return out
 
 
-def _segment_aligned(grid: np.ndarray, res: float, cfg: RoomSegConfig, lintel: np.ndarray | None = None):
-    """Segment an axis-aligned grid; returns labels, walls, gap boxes [(axis, r0, r1, c0, c1)]."""
-    from skimage.segmentation import watershed
+class Gap(NamedTuple):
+    """A doorway gap in a wall line: an inclusive cell box ``rows r0..r1, cols c0..c1``.
 
+    For ``axis == "h"`` the wall line runs along the rows of the grid; for ``"v"`` the box is in
+    the *transposed* grid (a vertical wall line read as a horizontal one).
+    """
+
+    axis: str
+    r0: int
+    r1: int
+    c0: int
+    c1: int
+
+
+@dataclass
+class _Structure:
+    """What the wall analysis of an axis-aligned grid finds."""
+
+    occ: np.ndarray  # (rows, cols) bool, occupied (closed over 1-cell slits)
+    free: np.ndarray  # (rows, cols) bool, observed free and not occupied
+    inside: np.ndarray  # (rows, cols) bool, the house: everything observed plus what it encloses
+    walls: np.ndarray  # (rows, cols) bool, wall lines (jambs extended through doorways' sides)
+    strong: np.ndarray  # (rows, cols) bool, walls seen from both sides (room boundaries)
+    gaps: list  # of Gap
+
+
+def _find_structure(grid: np.ndarray, res: float, cfg: RoomSegConfig, lintel: np.ndarray | None) -> _Structure:
+    """Stage 1: wall lines seen from the free space, doorway gaps in them (and under lintels)."""
     occ = grid == OCCUPIED
     free = grid == FREE
     occ = ndimage.binary_closing(occ, structure=np.ones((3, 3))) | occ
@@ -564,11 +589,11 @@ def _segment_aligned(grid: np.ndarray, res: float, cfg: RoomSegConfig, lintel: n
     pieces_h, wall_h, strong_h, _ = _wall_pieces(occ, free, inside, res, cfg, perp_v)
     pieces_v, wall_v, strong_v, _ = _wall_pieces(occ.T, free.T, inside.T, res, cfg, perp_h.T)
     walls = wall_h | wall_v.T
-    strong = strong_h | strong_v.T  # walls seen from both sides (room boundaries)
-    gaps = [("h",) + g for g in _doorway_gaps(pieces_h, occ, free, res, cfg)]
-    gaps += [("v",) + g for g in _doorway_gaps(pieces_v, occ.T, free.T, res, cfg)]
+    strong = strong_h | strong_v.T
+    gaps = [Gap("h", *g) for g in _doorway_gaps(pieces_h, occ, free, res, cfg)]
+    gaps += [Gap("v", *g) for g in _doorway_gaps(pieces_v, occ.T, free.T, res, cfg)]
     if lintel is not None and cfg.lintels:
-        gaps += _lintel_gaps(lintel, occ, free, res, cfg, gaps)
+        gaps += [Gap(*g) for g in _lintel_gaps(lintel, occ, free, res, cfg, gaps)]
     # a doorway's jambs are walls: continue both along the line through what is not free space
     # (the wall beside a door may be hidden by furniture on both of its sides)
     for axis, r0, r1, c0, c1 in gaps:
@@ -579,7 +604,12 @@ def _segment_aligned(grid: np.ndarray, res: float, cfg: RoomSegConfig, lintel: n
                 w, o, f, ins, perp = w.T, occ.T, free.T, inside.T, perp_h.T
             for c, step in ((c1 + 1, 1), (c0 - 1, -1)):
                 _extend_line(w, o, f, ins, perp, r0, r1, c, step)
-    bridge = np.zeros_like(occ)
+    return _Structure(occ, free, inside, walls, strong, gaps)
+
+
+def _gap_bridges(gaps: list, shape) -> np.ndarray:
+    """(rows, cols) bool: every doorway gap's box grown by one cell (closes the doorway)."""
+    bridge = np.zeros(shape, bool)
     for axis, r0, r1, c0, c1 in gaps:
         rr = slice(max(0, r0 - 1), r1 + 2)
         cc = slice(max(0, c0 - 1), c1 + 2)
@@ -587,33 +617,53 @@ def _segment_aligned(grid: np.ndarray, res: float, cfg: RoomSegConfig, lintel: n
             bridge[rr, cc] = True
         else:
             bridge[cc, rr] = True
-    # seeds: free-space components with doorways closed
-    seed_mask = free & ~bridge & ~walls
+    return bridge
+
+
+def _flood_regions(st: _Structure, res: float, cfg: RoomSegConfig) -> np.ndarray | None:
+    """Stage 2: seeds (free space with doorways closed), flooded over the house without crossing
+    walls or doorways. None when there is no seed."""
+    from skimage.segmentation import watershed
+
+    bridge = _gap_bridges(st.gaps, st.occ.shape)
+    seed_mask = st.free & ~bridge & ~st.walls
     if cfg.seed_erosion > 0:  # slits (sensing leaks at wall joints) do not join two seeds
         k = int(round(cfg.seed_erosion / res))
         disk = np.add.outer(np.arange(-k, k + 1) ** 2, np.arange(-k, k + 1) ** 2) <= k * k
         seed_mask = ndimage.binary_erosion(seed_mask, structure=disk)
     seeds, n = ndimage.label(seed_mask)
     if n == 0:
-        return np.zeros(grid.shape, np.int32), walls, []
+        return None
     sizes = np.bincount(seeds.ravel(), minlength=n + 1)
     small = sizes * res * res < cfg.seed_min_area
     small[0] = True
     seeds[small[seeds]] = 0
-    flood_mask = inside & ~walls & ~bridge
-    labels = watershed(np.zeros(grid.shape, np.float32), markers=seeds, mask=flood_mask, connectivity=1)
-    labels = labels.astype(np.int32)
-    # merge regions one room split by furniture: long contact without a wall between them
+    flood_mask = st.inside & ~st.walls & ~bridge
+    labels = watershed(np.zeros(st.occ.shape, np.float32), markers=seeds, mask=flood_mask, connectivity=1)
+    return labels.astype(np.int32)
+
+
+MAX_MERGE_ROUNDS = 50
+"""Each merge stage repeats until nothing changes, at most this often."""
+
+
+def _merge_furniture_splits(labels: np.ndarray, res: float, cfg: RoomSegConfig) -> np.ndarray:
+    """Stage 3: regions of one room split by furniture touch long without a wall between them."""
     contact_cells = max(1, int(round(cfg.merge_contact / res)))
-    for _ in range(50):
+    for _ in range(MAX_MERGE_ROUNDS):
         contacts = _contacts(labels)
         merge = {b: a for (a, b), n_touch in contacts.items() if n_touch >= contact_cells}
         if not merge:
             break
         labels = _relabel(labels, merge)
-    # small regions join the neighbour they touch most (through walls too: dilate once)
+    return labels
+
+
+def _merge_small_regions(labels: np.ndarray, strong: np.ndarray, res: float, cfg: RoomSegConfig) -> np.ndarray:
+    """Stage 4: regions under ``min_region_area`` join the neighbour they touch most (through
+    walls too, by one dilation; not across a wall between rooms)."""
     min_cells = cfg.min_region_area / (res * res)
-    for _ in range(50):
+    for _ in range(MAX_MERGE_ROUNDS):
         ids, sizes = np.unique(labels[labels > 0], return_counts=True)
         small_ids = [int(i) for i, s in zip(ids, sizes) if s < min_cells]
         if not small_ids:
@@ -634,30 +684,53 @@ def _segment_aligned(grid: np.ndarray, res: float, cfg: RoomSegConfig, lintel: n
         labels = _relabel(labels, mapping)
         if all(v == 0 for v in mapping.values()):
             break
-    # a region no doorway leads into is a piece of a room cut off by a furniture line seen from
-    # both sides (a dining set across a narrow room): it joins the neighbour it touches most
+    return labels
+
+
+def _merge_doorless_regions(labels: np.ndarray, st: _Structure, res: float) -> np.ndarray:
+    """Stage 5: a region no doorway leads into is a piece of a room cut off by a furniture line
+    seen from both sides (a dining set across a narrow room): it joins the neighbour it touches most."""
+    for _ in range(MAX_MERGE_ROUNDS):
+        ids = [int(i) for i in np.unique(labels) if i > 0]
+        if len(ids) < 2:
+            break
+        with_door = {r for a, b in _gap_sides(labels, st.gaps, res) if a != b for r in (a, b)}
+        doorless = [i for i in ids if i not in with_door]
+        if not doorless:
+            break
+        grown = _grow(labels, 4)
+        grown[st.strong] = 0
+        contacts = _contacts(grown)
+        merge = None
+        for d in doorless:
+            touching = {(b if a == d else a): n for (a, b), n in contacts.items() if d in (a, b)}
+            if touching:
+                merge = (d, max(touching, key=touching.get))
+                break
+        if merge is None:
+            break
+        labels = _relabel(labels, {merge[0]: merge[1]})
+    return labels
+
+
+def _segment_aligned(grid: np.ndarray, res: float, cfg: RoomSegConfig, lintel: np.ndarray | None = None):
+    """Segment an axis-aligned grid in named stages; returns ``(labels, walls, gaps)``.
+
+    Returns
+    -------
+    labels : (rows, cols) int32, region id per cell (0 = none)
+    walls : (rows, cols) bool
+    gaps : list of Gap
+    """
+    st = _find_structure(grid, res, cfg, lintel)
+    labels = _flood_regions(st, res, cfg)
+    if labels is None:
+        return np.zeros(grid.shape, np.int32), st.walls, []
+    labels = _merge_furniture_splits(labels, res, cfg)
+    labels = _merge_small_regions(labels, st.strong, res, cfg)
     if cfg.merge_doorless:
-        for _ in range(50):
-            ids = [int(i) for i in np.unique(labels) if i > 0]
-            if len(ids) < 2:
-                break
-            with_door = {r for a, b in _gap_sides(labels, gaps, res) if a != b for r in (a, b)}
-            doorless = [i for i in ids if i not in with_door]
-            if not doorless:
-                break
-            grown = _grow(labels, 4)
-            grown[strong] = 0
-            contacts = _contacts(grown)
-            merge = None
-            for d in doorless:
-                touching = {(b if a == d else a): n for (a, b), n in contacts.items() if d in (a, b)}
-                if touching:
-                    merge = (d, max(touching, key=touching.get))
-                    break
-            if merge is None:
-                break
-            labels = _relabel(labels, {merge[0]: merge[1]})
-    return labels, walls, gaps
+        labels = _merge_doorless_regions(labels, st, res)
+    return labels, st.walls, st.gaps
 
 
 def _gap_sides(labels: np.ndarray, gaps, res: float) -> list[tuple[int, int]]:

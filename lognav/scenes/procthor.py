@@ -621,91 +621,155 @@ def scene_from_procthor(data: dict, name: str, source="<dict>") -> Scene:
       ``style_seed`` and ``color`` (:func:`~lognav.scenes.palette.draw_color`) from a generator
       seeded with ``zlib.crc32(f"{name}|{object id}")``, stable across runs and machines.
     """
-    rd = _Reader(source)
-    if not isinstance(data, dict):
-        rd.fail("<root>", f"expected a JSON object, got {type(data).__name__}")
+    return _ProcthorImport(data, name, source).scene()
 
-    # rooms -------------------------------------------------------------------------------------
-    rooms: list[Room] = []
-    room_polys: dict[str, Polygon] = {}
-    for i, raw in enumerate(rd.get(data, "rooms", "", list, what="a list")):
-        f = f"rooms[{i}]"
-        raw = rd.obj(raw, f)
-        room_id = rd.get(raw, "id", f, str)
-        if room_id in room_polys:
-            rd.fail(f"{f}.id", f"duplicate room id {room_id!r}")
-        thor_type = rd.get(raw, "roomType", f, str)
-        room_type = ROOM_TYPE_MAP.get(_norm(thor_type))
-        if room_type is None:
-            rd.fail(f"{f}.roomType", f"unknown room type {thor_type!r}; known: "
-                    f"{', '.join(sorted(ROOM_TYPE_MAP))} (mapped to {', '.join(ROOM_TYPES)})")
-        pts = rd.points(raw, "floorPolygon", f, ("x", "z"), 3)
-        if len(pts) > 3 and np.allclose(pts[0], pts[-1]):
-            pts = pts[:-1]  # a closed ring
-        poly = Polygon(pts)
-        if not poly.is_valid or poly.area <= 1e-6:
-            rd.fail(f"{f}.floorPolygon", "degenerate or self-intersecting floor polygon")
-        poly = orient(poly, 1.0)
-        coords = np.asarray(poly.exterior.coords)[:-1]
-        rooms.append(Room(room_id=room_id, room_type=room_type, polygon=coords))
-        room_polys[room_id] = Polygon(coords)
 
-    # walls: read every copy, keep one per segment ---------------------------------------------
-    raw_walls: dict[str, _RawWall] = {}
-    for i, raw in enumerate(rd.get(data, "walls", "", list, default=[], what="a list")):
-        f = f"walls[{i}]"
-        raw = rd.obj(raw, f)
-        wall_id = rd.get(raw, "id", f, str)
-        if wall_id in raw_walls:
-            rd.fail(f"{f}.id", f"duplicate wall id {wall_id!r}")
-        pts = np.array(rd.points(raw, "polygon", f, ("x", "y", "z"), 2))
-        xy = pts[:, [0, 2]]
-        start = xy[0]
-        # the far end: the footprint point farthest from the polygon's first point
-        end = xy[np.argmax(np.linalg.norm(xy - start, axis=1))]
-        if np.linalg.norm(end - start) < 1e-3:
-            rd.fail(f"{f}.polygon", "zero-length wall")
-        empty = raw.get("empty", False)
-        if not isinstance(empty, bool):
-            rd.fail(f"{f}.empty", f"expected true or false, got {empty!r}")
-        room_id = raw.get("roomId")
-        raw_walls[wall_id] = _RawWall(wall_id, start, end, float(pts[:, 1].max()), "exterior" in wall_id,
-                                      empty, room_id if isinstance(room_id, str) else None)
+def _asset_family(asset_id: str) -> str:
+    """``"Wall_Decor_Photo_1V"`` -> ``"Wall_Decor_Photo"``, ``"Book_3"`` -> ``"Book"`` (skip counts)."""
+    out = []
+    for t in asset_id.split("_"):
+        if any(ch.isdigit() for ch in t):
+            break
+        out.append(t)
+    return "_".join(out) or asset_id
 
-    kept: list[_RawWall] = []
-    alias: dict[str, int] = {}  # raw wall id -> index into kept
-    copies: dict[int, list[_RawWall]] = {}
-    # room copies first so the kept id is a room wall rather than an exterior back face
-    for rw in sorted(raw_walls.values(), key=lambda w: w.exterior):
-        for k, kw in enumerate(kept):
-            same = (np.linalg.norm(rw.start - kw.start) < SAME_WALL_TOL and np.linalg.norm(rw.end - kw.end) < SAME_WALL_TOL)
-            flipped = (np.linalg.norm(rw.start - kw.end) < SAME_WALL_TOL and np.linalg.norm(rw.end - kw.start) < SAME_WALL_TOL)
-            if same or flipped:
-                kw.height = max(kw.height, rw.height)
-                alias[rw.wall_id] = k
-                copies[k].append(rw)
-                break
-        else:
-            alias[rw.wall_id] = len(kept)
-            copies[len(kept)] = [rw]
-            kept.append(_RawWall(rw.wall_id, rw.start.copy(), rw.end.copy(), rw.height, rw.exterior))
-    house_height = max((w.height for w in kept), default=0.0)
-    if house_height <= 0:
-        house_height = 2.6
-    walls = [Wall(wall_id=w.wall_id, start=w.start, end=w.end, thickness=WALL_THICKNESS,
-                  height=w.height if w.height > 0 else house_height) for w in kept]
 
-    def opening(raw: dict, f: str):
-        """World end points of an opening on wall0 and its (bottom, top) heights."""
+class _ProcthorImport:
+    """One house being converted, in named stages (each reads what the earlier ones built):
+    :meth:`_rooms`, :meth:`_walls`, :meth:`_doors`, :meth:`_open_walls`, :meth:`_windows`,
+    :meth:`_objects`, then :meth:`scene` assembles and validates."""
+
+    def __init__(self, data: dict, name: str, source):
+        self.rd = _Reader(source)
+        if not isinstance(data, dict):
+            self.rd.fail("<root>", f"expected a JSON object, got {type(data).__name__}")
+        self.data, self.name, self.source = data, name, source
+        self.rooms: list[Room] = []
+        self.room_polys: dict[str, Polygon] = {}
+        self.raw_walls: dict[str, _RawWall] = {}
+        self.kept: list[_RawWall] = []  # one per wall segment
+        self.alias: dict[str, int] = {}  # raw wall id -> index into kept
+        self.copies: dict[int, list[_RawWall]] = {}  # index into kept -> the raw copies of it
+        self.walls: list[Wall] = []
+        self.house_height = 0.0
+        self.doors: list[Door] = []
+        self.open_walls: set[int] = set()
+        self.windows: list[dict] = []
+        self.objects: list[SceneObject] = []
+        self.skipped: Counter = Counter()
+        self.stats: Counter = Counter()
+        self._usable: dict[str, object] = {}
+
+    def scene(self) -> Scene:
+        self._rooms()
+        self._walls()
+        self._doors()
+        self._open_walls()
+        self._windows()
+        self._objects()
+        metadata = {
+            "format": "procthor",
+            "source": str(self.source),
+            "skipped_assets": dict(sorted(self.skipped.items())),
+            "wall_aliases": {rid: self.kept[k].wall_id for rid, k in sorted(self.alias.items())
+                             if rid != self.kept[k].wall_id},
+            "windows": self.windows,
+            "objects_adjusted": int(self.stats["adjusted"]),
+            "objects_unfitted": int(self.stats["unfitted"]),
+            "frame": "world (x, y, z) = THOR (x, z, y); yaw = -radians(THOR rotation.y)",
+        }
+        agent = _agent_start(self.data)
+        if agent is not None:
+            metadata["agent_start"] = agent
+        self.stats["shrunk_for_access"] = _keep_access(self.objects, self.doors)
+        metadata["objects_shrunk_for_access"] = int(self.stats["shrunk_for_access"])
+        solid_walls = [w for k, w in enumerate(self.walls) if k not in self.open_walls]
+        scene = Scene(name=self.name, rooms=self.rooms, walls=solid_walls, doors=self.doors, objects=self.objects,
+                      metadata=metadata)
+        return scene.validate()
+
+    # -- rooms ---------------------------------------------------------------------------------------
+    def _rooms(self) -> None:
+        rd = self.rd
+        for i, raw in enumerate(rd.get(self.data, "rooms", "", list, what="a list")):
+            f = f"rooms[{i}]"
+            raw = rd.obj(raw, f)
+            room_id = rd.get(raw, "id", f, str)
+            if room_id in self.room_polys:
+                rd.fail(f"{f}.id", f"duplicate room id {room_id!r}")
+            thor_type = rd.get(raw, "roomType", f, str)
+            room_type = ROOM_TYPE_MAP.get(_norm(thor_type))
+            if room_type is None:
+                rd.fail(f"{f}.roomType", f"unknown room type {thor_type!r}; known: "
+                        f"{', '.join(sorted(ROOM_TYPE_MAP))} (mapped to {', '.join(ROOM_TYPES)})")
+            pts = rd.points(raw, "floorPolygon", f, ("x", "z"), 3)
+            if len(pts) > 3 and np.allclose(pts[0], pts[-1]):
+                pts = pts[:-1]  # a closed ring
+            poly = Polygon(pts)
+            if not poly.is_valid or poly.area <= 1e-6:
+                rd.fail(f"{f}.floorPolygon", "degenerate or self-intersecting floor polygon")
+            poly = orient(poly, 1.0)
+            coords = np.asarray(poly.exterior.coords)[:-1]
+            self.rooms.append(Room(room_id=room_id, room_type=room_type, polygon=coords))
+            self.room_polys[room_id] = Polygon(coords)
+
+    # -- walls: read every copy, keep one per segment ------------------------------------------------
+    def _walls(self) -> None:
+        rd = self.rd
+        for i, raw in enumerate(rd.get(self.data, "walls", "", list, default=[], what="a list")):
+            f = f"walls[{i}]"
+            raw = rd.obj(raw, f)
+            wall_id = rd.get(raw, "id", f, str)
+            if wall_id in self.raw_walls:
+                rd.fail(f"{f}.id", f"duplicate wall id {wall_id!r}")
+            pts = np.array(rd.points(raw, "polygon", f, ("x", "y", "z"), 2))
+            xy = pts[:, [0, 2]]
+            start = xy[0]
+            # the far end: the footprint point farthest from the polygon's first point
+            end = xy[np.argmax(np.linalg.norm(xy - start, axis=1))]
+            if np.linalg.norm(end - start) < 1e-3:
+                rd.fail(f"{f}.polygon", "zero-length wall")
+            empty = raw.get("empty", False)
+            if not isinstance(empty, bool):
+                rd.fail(f"{f}.empty", f"expected true or false, got {empty!r}")
+            room_id = raw.get("roomId")
+            self.raw_walls[wall_id] = _RawWall(wall_id, start, end, float(pts[:, 1].max()), "exterior" in wall_id,
+                                               empty, room_id if isinstance(room_id, str) else None)
+        kept, alias, copies = self.kept, self.alias, self.copies
+        # room copies first so the kept id is a room wall rather than an exterior back face
+        for rw in sorted(self.raw_walls.values(), key=lambda w: w.exterior):
+            for k, kw in enumerate(kept):
+                same = (np.linalg.norm(rw.start - kw.start) < SAME_WALL_TOL
+                        and np.linalg.norm(rw.end - kw.end) < SAME_WALL_TOL)
+                flipped = (np.linalg.norm(rw.start - kw.end) < SAME_WALL_TOL
+                           and np.linalg.norm(rw.end - kw.start) < SAME_WALL_TOL)
+                if same or flipped:
+                    kw.height = max(kw.height, rw.height)
+                    alias[rw.wall_id] = k
+                    copies[k].append(rw)
+                    break
+            else:
+                alias[rw.wall_id] = len(kept)
+                copies[len(kept)] = [rw]
+                kept.append(_RawWall(rw.wall_id, rw.start.copy(), rw.end.copy(), rw.height, rw.exterior))
+        self.house_height = max((w.height for w in kept), default=0.0)
+        if self.house_height <= 0:
+            self.house_height = 2.6
+        self.walls = [Wall(wall_id=w.wall_id, start=w.start, end=w.end, thickness=WALL_THICKNESS,
+                           height=w.height if w.height > 0 else self.house_height) for w in kept]
+
+    def _opening(self, raw: dict, f: str):
+        """World end points of an opening on wall0, its (bottom, top) heights and the kept walls it cuts."""
+        rd = self.rd
         wall0 = rd.get(raw, "wall0", f, str)
-        if wall0 not in raw_walls:
+        if wall0 not in self.raw_walls:
             rd.fail(f"{f}.wall0", f"names wall {wall0!r}, which is not in 'walls'")
         wall1 = rd.get(raw, "wall1", f, str, default=None)
-        if wall1 is not None and wall1 not in raw_walls:
+        if wall1 is not None and wall1 not in self.raw_walls:
             rd.fail(f"{f}.wall1", f"names wall {wall1!r}, which is not in 'walls'")
         hole = rd.points(raw, "holePolygon", f, ("x", "y"), 2)
         xs, ys = [p[0] for p in hole], [p[1] for p in hole]
-        rw = raw_walls[wall0]
+        rw = self.raw_walls[wall0]
         length = float(np.linalg.norm(rw.end - rw.start))
         if min(xs) < -HOLE_ON_WALL_TOL or max(xs) > length + HOLE_ON_WALL_TOL:
             rd.fail(f"{f}.holePolygon", f"opening [{min(xs):.3f}, {max(xs):.3f}] m runs off wall {wall0!r} "
@@ -714,12 +778,13 @@ def scene_from_procthor(data: dict, name: str, source="<dict>") -> Scene:
             rd.fail(f"{f}.holePolygon", "opening has no width")
         u = (rw.end - rw.start) / length
         a, b = rw.start + u * min(xs), rw.start + u * max(xs)
+        alias = self.alias
         walls_hit = [alias[wall0]] + ([alias[wall1]] if wall1 is not None and alias[wall1] != alias[wall0] else [])
         return a, b, min(ys), max(ys), walls_hit
 
-    def project(k: int, a, b):
+    def _project(self, k: int, a, b):
         """(along_start, along_end) of world points a, b on kept wall k, or None when off it."""
-        w = walls[k]
+        w = self.walls[k]
         u = (w.end - w.start) / w.length
         n = np.array([-u[1], u[0]])
         # copies agree within SAME_WALL_TOL at each end, so allow twice that across the wall
@@ -728,65 +793,69 @@ def scene_from_procthor(data: dict, name: str, source="<dict>") -> Scene:
         s, e = sorted((float(np.dot(a - w.start, u)), float(np.dot(b - w.start, u))))
         return max(0.0, s), min(w.length, e)
 
-    # doors ---------------------------------------------------------------------------------------
-    doors: list[Door] = []
-    for i, raw in enumerate(rd.get(data, "doors", "", list, default=[], what="a list")):
-        f = f"doors[{i}]"
-        raw = rd.obj(raw, f)
-        door_id = rd.get(raw, "id", f, str)
-        room0 = rd.get(raw, "room0", f, str)
-        room1 = rd.get(raw, "room1", f, str, default=None)
-        a, b, bottom, top, hit = opening(raw, f)
-        for k in hit:
-            span = project(k, a, b)
-            if span is not None:
-                walls[k].holes.append((span[0], span[1], bottom, top))
-        k = hit[0]
-        w = walls[k]
-        u = (w.end - w.start) / w.length
-        s, e = project(k, a, b)
-        r0 = room0 if room0 in room_polys else None
-        r1 = room1 if (room1 in room_polys and room1 != room0) else None
-        doors.append(Door(door_id=door_id, position=w.start + u * (s + e) / 2, width=float(np.linalg.norm(b - a)),
-                          yaw=math.atan2(u[1], u[0]), rooms=(r0, r1), wall_id=w.wall_id, height=top))
-
-    # "empty" walls (ProcTHOR's open plan): no geometry, an opening joining the two rooms -----------
-    open_walls = set()
-    for k, group in copies.items():
-        if not any(c.empty for c in group):
-            continue
-        open_walls.add(k)
-        joined = sorted({c.room_id for c in group if c.room_id in room_polys and not c.exterior})
-        if len(joined) == 2:
-            w = walls[k]
+    # -- doors, open-plan openings, windows -----------------------------------------------------------
+    def _doors(self) -> None:
+        rd = self.rd
+        for i, raw in enumerate(rd.get(self.data, "doors", "", list, default=[], what="a list")):
+            f = f"doors[{i}]"
+            raw = rd.obj(raw, f)
+            door_id = rd.get(raw, "id", f, str)
+            room0 = rd.get(raw, "room0", f, str)
+            room1 = rd.get(raw, "room1", f, str, default=None)
+            a, b, bottom, top, hit = self._opening(raw, f)
+            for k in hit:
+                span = self._project(k, a, b)
+                if span is not None:
+                    self.walls[k].holes.append((span[0], span[1], bottom, top))
+            k = hit[0]
+            w = self.walls[k]
             u = (w.end - w.start) / w.length
-            doors.append(Door(door_id=f"opening|{w.wall_id}", position=(w.start + w.end) / 2, width=w.length,
-                              yaw=math.atan2(u[1], u[0]), rooms=tuple(joined), wall_id=None,
-                              height=w.height, kind="opening"))
+            s, e = self._project(k, a, b)
+            r0 = room0 if room0 in self.room_polys else None
+            r1 = room1 if (room1 in self.room_polys and room1 != room0) else None
+            self.doors.append(Door(door_id=door_id, position=w.start + u * (s + e) / 2,
+                                   width=float(np.linalg.norm(b - a)), yaw=math.atan2(u[1], u[0]), rooms=(r0, r1),
+                                   wall_id=w.wall_id, height=top))
 
-    # windows: metadata only ------------------------------------------------------------------------
-    windows = []
-    for i, raw in enumerate(rd.get(data, "windows", "", list, default=[], what="a list")):
-        f = f"windows[{i}]"
-        raw = rd.obj(raw, f)
-        a, b, bottom, top, hit = opening(raw, f)
-        s, e = project(hit[0], a, b)
-        windows.append({"window_id": rd.get(raw, "id", f, str, default=f), "wall_id": walls[hit[0]].wall_id,
-                        "along_start": s, "along_end": e, "bottom": bottom, "top": top})
+    def _open_walls(self) -> None:
+        """ "Empty" walls (ProcTHOR's open plan): no geometry, an opening joining the two rooms."""
+        for k, group in self.copies.items():
+            if not any(c.empty for c in group):
+                continue
+            self.open_walls.add(k)
+            joined = sorted({c.room_id for c in group if c.room_id in self.room_polys and not c.exterior})
+            if len(joined) == 2:
+                w = self.walls[k]
+                u = (w.end - w.start) / w.length
+                self.doors.append(Door(door_id=f"opening|{w.wall_id}", position=(w.start + w.end) / 2, width=w.length,
+                                       yaw=math.atan2(u[1], u[0]), rooms=tuple(joined), wall_id=None,
+                                       height=w.height, kind="opening"))
 
-    # objects ---------------------------------------------------------------------------------------
-    usable_cache: dict[str, object] = {}
+    def _windows(self) -> None:
+        """Windows: metadata only."""
+        rd = self.rd
+        for i, raw in enumerate(rd.get(self.data, "windows", "", list, default=[], what="a list")):
+            f = f"windows[{i}]"
+            raw = rd.obj(raw, f)
+            a, b, bottom, top, hit = self._opening(raw, f)
+            s, e = self._project(hit[0], a, b)
+            self.windows.append({"window_id": rd.get(raw, "id", f, str, default=f),
+                                 "wall_id": self.walls[hit[0]].wall_id,
+                                 "along_start": s, "along_end": e, "bottom": bottom, "top": top})
 
-    def usable(room_id: str):
-        if room_id not in usable_cache:
-            inner = room_polys[room_id].buffer(-WALL_THICKNESS / 2, join_style="mitre")
+    # -- objects ---------------------------------------------------------------------------------------
+    def _usable_area(self, room_id: str):
+        """The room's floor shrunk by half a wall's thickness (prepared for fast tests)."""
+        if room_id not in self._usable:
+            inner = self.room_polys[room_id].buffer(-WALL_THICKNESS / 2, join_style="mitre")
             if inner.is_empty:
-                inner = room_polys[room_id]
+                inner = self.room_polys[room_id]
             shapely.prepare(inner)
-            usable_cache[room_id] = inner
-        return usable_cache[room_id]
+            self._usable[room_id] = inner
+        return self._usable[room_id]
 
-    def room_for(obj_id: str, xy) -> str | None:
+    def _room_for(self, obj_id: str, xy) -> str | None:
+        room_polys = self.room_polys
         parts = obj_id.split("|")
         if len(parts) >= 2:
             rid = f"room|{parts[1]}"
@@ -801,21 +870,12 @@ def scene_from_procthor(data: dict, name: str, source="<dict>") -> Scene:
             return None
         return min(room_polys, key=lambda r: room_polys[r].distance(p))
 
-    objects: list[SceneObject] = []
-    skipped: Counter = Counter()
-    stats = Counter()
+    def _objects(self) -> None:
+        for i, raw in enumerate(self.rd.get(self.data, "objects", "", list, default=[], what="a list")):
+            self._visit(raw, f"objects[{i}]", None, False)
 
-    def asset_family(asset_id: str) -> str:
-        # "Wall_Decor_Photo_1V" -> "Wall_Decor_Photo", "Book_3" -> "Book"
-        tokens = asset_id.split("_")
-        out = []
-        for t in tokens:
-            if any(ch.isdigit() for ch in t):
-                break
-            out.append(t)
-        return "_".join(out) or asset_id
-
-    def visit(raw, f: str, parent: SceneObject | None, nested: bool):
+    def _visit(self, raw, f: str, parent: SceneObject | None, nested: bool) -> None:
+        rd = self.rd
         raw = rd.obj(raw, f)
         asset_id = rd.get(raw, "assetId", f, str)
         obj_id = rd.get(raw, "id", f, str)
@@ -826,21 +886,21 @@ def scene_from_procthor(data: dict, name: str, source="<dict>") -> Scene:
         entry = asset_type(asset_id)
         made = None
         if entry is None or entry.category is None:
-            skipped[asset_family(asset_id)] += 1
+            self.skipped[_asset_family(asset_id)] += 1
         else:
-            made = place(entry, asset_id, obj_id, (x, y, z), theta, parent, nested)
+            made = self._place(entry, asset_id, obj_id, (x, y, z), theta, parent, nested)
         for j, child in enumerate(children):
             # children of skipped objects are still imported, standing on nothing we model
-            visit(child, f"{f}.children[{j}]", made, True)
+            self._visit(child, f"{f}.children[{j}]", made, True)
 
-    def place(entry, asset_id, obj_id, thor_pos, theta, parent, nested):
+    def _place(self, entry, asset_id, obj_id, thor_pos, theta, parent, nested) -> SceneObject:
         tx, ty, tz = thor_pos
         yaw = _thor_yaw(theta)
         (w, d, h), back = asset_size(asset_id, entry, on_support=parent is not None)
         xy = np.array([tx, tz]) + _rot(yaw) @ np.array([0.0, -back])
-        room_id = room_for(obj_id, xy)
+        room_id = self._room_for(obj_id, xy)
         if room_id is None:
-            rd.fail("rooms", "no rooms to put objects in")
+            self.rd.fail("rooms", "no rooms to put objects in")
         if parent is not None:
             bottom = float(parent.position[2] + parent.size[2])
             xy = _clamp_on_parent(xy, yaw, w, d, parent)
@@ -850,48 +910,26 @@ def scene_from_procthor(data: dict, name: str, source="<dict>") -> Scene:
             bottom = max(0.0, ty - h / 2)
         if bottom < FLOOR_SNAP:
             bottom = 0.0
-        fit = _fit_in_room(room_polys[room_id], usable(room_id), xy, yaw, w, d)
+        fit = _fit_in_room(self.room_polys[room_id], self._usable_area(room_id), xy, yaw, w, d)
         xy, w, d = fit.center, fit.width, fit.depth
         if parent is not None and fit.adjusted:
             xy = _clamp_on_parent(xy, yaw, 0.0, 0.0, parent)
-        stats["adjusted"] += fit.adjusted
-        stats["unfitted"] += not fit.fitted
+        self.stats["adjusted"] += fit.adjusted
+        self.stats["unfitted"] += not fit.fitted
         # keep the box under the ceiling
-        h = min(h, house_height - 0.01)
-        bottom = min(bottom, max(0.0, house_height - h))
-        rng = np.random.default_rng(zlib.crc32(f"{name}|{obj_id}".encode("utf-8")))
+        h = min(h, self.house_height - 0.01)
+        bottom = min(bottom, max(0.0, self.house_height - h))
+        rng = np.random.default_rng(zlib.crc32(f"{self.name}|{obj_id}".encode("utf-8")))
         style_seed = int(rng.integers(0, 2**31 - 1))
         color = draw_color(rng)
         obj = SceneObject(
-            instance_id=len(objects) + 1, category=entry.category, room_id=room_id,
+            instance_id=len(self.objects) + 1, category=entry.category, room_id=room_id,
             position=np.array([xy[0], xy[1], bottom]), yaw=yaw, size=np.array([w, d, h]),
             color=color, style_seed=style_seed, parent=None if parent is None else parent.instance_id,
             source=asset_id,
         )
-        objects.append(obj)
+        self.objects.append(obj)
         return obj
-
-    for i, raw in enumerate(rd.get(data, "objects", "", list, default=[], what="a list")):
-        visit(raw, f"objects[{i}]", None, False)
-
-    metadata = {
-        "format": "procthor",
-        "source": str(source),
-        "skipped_assets": dict(sorted(skipped.items())),
-        "wall_aliases": {rid: kept[k].wall_id for rid, k in sorted(alias.items()) if rid != kept[k].wall_id},
-        "windows": windows,
-        "objects_adjusted": int(stats["adjusted"]),
-        "objects_unfitted": int(stats["unfitted"]),
-        "frame": "world (x, y, z) = THOR (x, z, y); yaw = -radians(THOR rotation.y)",
-    }
-    agent = _agent_start(data)
-    if agent is not None:
-        metadata["agent_start"] = agent
-    stats["shrunk_for_access"] = _keep_access(objects, doors)
-    metadata["objects_shrunk_for_access"] = int(stats["shrunk_for_access"])
-    solid_walls = [w for k, w in enumerate(walls) if k not in open_walls]
-    scene = Scene(name=name, rooms=rooms, walls=solid_walls, doors=doors, objects=objects, metadata=metadata)
-    return scene.validate()
 
 
 def _agent_start(data: dict):
