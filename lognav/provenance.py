@@ -36,21 +36,28 @@ _COMMIT_AT_START = git_commit()
 """The commit when this process loaded lognav: the code a long run actually ran."""
 
 
-_CORE_EXCLUDED = ("bench", "viz", "cli.py", "paper.py")
+_CORE_EXCLUDED = ("bench", "viz", "cli.py", "paper.py", "agent", "eval")
+_NAVIGATION_MODULES = ("planning",)
+"""Subpackages above the scene memory: only their ``grid.py`` (frontier planning) shapes a recording."""
 
 
 @functools.lru_cache(maxsize=None)
 def code_digest() -> str:
-    """sha256 of the core library's source (everything but ``bench/``, ``viz/`` and the CLI).
+    """sha256 of the source that makes recordings, maps and crops.
 
-    Cached recordings and maps put it in their keys, so a change to the code that produced them
-    rebuilds them instead of silently reusing what older code made.
+    That is the library without the layers above the scene memory (``agent/``, ``eval/``, the
+    navigation modules of ``planning/`` (its ``grid.py`` plans exploration and stays in),
+    ``bench/``, ``viz/``, the CLI and ``paper.py``). Cached recordings and maps put it in their
+    keys, so a change to the code that produced them rebuilds them instead of silently reusing
+    what older code made, while work on navigation reuses them.
     """
     h = hashlib.sha256()
     root = REPO_ROOT / "lognav"
     for path in sorted(root.rglob("*.py")):
         rel = path.relative_to(root)
         if rel.parts[0] in _CORE_EXCLUDED or "__pycache__" in rel.parts:
+            continue
+        if rel.parts[0] in _NAVIGATION_MODULES and rel.name != "grid.py":
             continue
         h.update(rel.as_posix().encode())
         h.update(path.read_bytes())

@@ -271,12 +271,20 @@ class TopoGraph:
         return sorted(e for e in self.graph.neighbors(a)
                       if self.graph.nodes[e]["kind"] == "entrance" and self.graph.has_edge(e, b))
 
-    def shortest_route(self, xy_start, xy_goal) -> list[RouteStep]:
+    def shortest_route(self, xy_start, xy_goal, avoid_entrances=(), avoid_edges=()) -> list[RouteStep]:
         """Region and entrance vertices from ``xy_start`` to ``xy_goal`` [m], shortest by edge length.
 
         The route starts with the start's region and ends with the goal's region; between them it
         alternates entrances and the regions crossed. Straight-line distances join the two points
         to the entrances of their regions.
+
+        Parameters
+        ----------
+        xy_start, xy_goal : (2,) float, world frame [m]
+        avoid_entrances : iterable of str
+            Entrance ids the route may not use (found blocked).
+        avoid_edges : iterable of (str, str)
+            Through edges (entrance pairs) the route may not use (their passage was found blocked).
 
         Raises
         ------
@@ -292,13 +300,15 @@ class TopoGraph:
         step = lambda v: RouteStep(v, self.graph.nodes[v]["kind"], self.position(v))  # noqa: E731
         if ra == rb:
             return [step(ra)]
+        avoid = set(avoid_entrances)
+        avoid_pairs = {frozenset(e) for e in avoid_edges}
         g = nx.Graph()
         for u, v, d in self.graph.edges(data=True):
-            if d["kind"] == "through":
+            if d["kind"] == "through" and u not in avoid and v not in avoid and frozenset((u, v)) not in avoid_pairs:
                 g.add_edge(u, v, length=d["length"], region=d["region"])
         for rid, xy, node in ((ra, xy_start, "__start__"), (rb, xy_goal, "__goal__")):
             for e in self.graph.neighbors(rid):
-                if self.graph.nodes[e]["kind"] == "entrance":
+                if self.graph.nodes[e]["kind"] == "entrance" and e not in avoid:
                     g.add_edge(node, e, length=float(np.linalg.norm(self.position(e) - xy)), region=rid)
         try:
             path = nx.shortest_path(g, "__start__", "__goal__", weight="length")

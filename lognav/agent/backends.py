@@ -1,0 +1,216 @@
+"""Decision backends: given the context, choose the next action.
+
+* ``rules`` (:class:`RulesBackend`, the default): deterministic; the paper's error handling --
+  trouble is met with a local replan, then a global replan with the blocked entrance removed,
+  then an error report.
+* ``openai`` (:class:`OpenAIBackend`): any OpenAI-compatible chat-completions server, given by URL
+  (llama-cpp-python's ``python -m llama_cpp.server``, vLLM, a hosted API). Its answer is parsed by
+  :func:`~lognav.agent.actions.validate_action`; an invalid answer or a dead server is retried,
+  then the rules decide (the fallback is logged).
+* ``llamacpp`` (:class:`LlamaCppBackend`): a local GGUF model through llama-cpp-python, scoring
+  only the allowed action names (the output is constrained to them), rules as the fallback.
+
+Every backend returns a :class:`Decision`; nothing a model says is executed as code.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+import urllib.error
+import urllib.request
+from dataclasses import dataclass, field
+
+from ..errors import LognavError
+from .actions import ACTIONS, ActionError, validate_action
+
+
+class BackendError(LognavError, RuntimeError):
+    """A backend that cannot be used (missing package, bad URL); the message says what to do."""
+
+
+@dataclass
+class Decision:
+    """One decision: the action, why, and how it was reached."""
+
+    action: str
+    reason: str = ""
+    backend: str = "rules"
+    raw: str | None = None
+    """The model's raw answer (None for the rules)."""
+    fallback: bool = False
+    """The rules decided because the model failed."""
+    errors: list = field(default_factory=list)
+    seconds: float = 0.0
+
+
+@dataclass(frozen=True)
+class RuleLimits:
+    """Retry budgets of the rules."""
+
+    max_local_replans: int = 2
+    """Local replans per segment before a global replan."""
+    max_global_replans: int = 3
+    """Global replans per task before an error report."""
+
+
+class RulesBackend:
+    """The deterministic policy (the default; reproducible tables)."""
+
+    name = "rules"
+
+    def __init__(self, limits: RuleLimits | None = None):
+        self.limits = limits or RuleLimits()
+
+    def decide(self, context: dict) -> Decision:
+        t0 = time.perf_counter()
+        s = context["S"]
+        event = s.get("event")
+        allowed = list(context["O"])
+        if not context["M"].get("available"):
+            action, why = ("build_map", "explored, no map yet") if s.get("explored") else ("explore", "no map yet")
+        elif event in (None, "start"):
+            action, why = "plan", "no plan yet"
+        elif event == "arrived":
+            action, why = "done", "at the goal"
+        elif event in ("plan_failed", "not_found", "step_limit", "episode_over"):
+            action, why = "report_error", s.get("detail") or event
+        elif event in ("planned", "replanned_local", "replanned_global", "map_built"):
+            action, why = ("navigate", "plan ready") if event != "map_built" else ("plan", "map ready")
+        elif event == "explored":
+            action, why = "build_map", "exploration finished"
+        elif event == "replan_local_failed" or s.get("local_replans_segment", 0) >= self.limits.max_local_replans:
+            if s.get("global_replans", 0) < self.limits.max_global_replans:
+                action, why = "replan_global", f"{event}: local replans exhausted"
+            else:
+                action, why = "report_error", f"{event}: global replans exhausted"
+        else:
+            action, why = "replan_local", f"trouble: {event}"
+        if action not in allowed:
+            action, why = "report_error", f"{action} not available ({why})"
+        return Decision(action, why, self.name, seconds=time.perf_counter() - t0)
+
+
+SYSTEM_PROMPT = (
+    "You control a mobile robot that navigates a house. You get its context as JSON with keys "
+    "B (background), I (instruction), M (map), P (plans), T (trajectory), S (status), O (allowed actions), "
+    "A (previous actions). Reply with one JSON object {\"action\": NAME, \"reason\": TEXT}, NAME one key of O."
+)
+
+
+class OpenAIBackend:
+    """An OpenAI-compatible chat-completions server.
+
+    Parameters
+    ----------
+    url : str
+        Base URL, e.g. ``http://127.0.0.1:8000`` (``/v1/chat/completions`` is appended).
+    model : str
+        Model name sent in the request.
+    timeout : float [s]
+    retries : int
+        Further tries after an invalid answer or a failed request.
+    """
+
+    name = "openai"
+
+    def __init__(self, url: str, model: str = "local", timeout: float = 30.0, retries: int = 1,
+                 fallback: RulesBackend | None = None, api_key: str | None = None):
+        if not isinstance(url, str) or not url.startswith(("http://", "https://")):
+            raise BackendError(f"OpenAI backend URL {url!r} must start with http:// or https:// "
+                               "(e.g. http://127.0.0.1:8000 for `python -m llama_cpp.server`)")
+        self.url = url.rstrip("/") + ("" if url.rstrip("/").endswith("/v1") else "/v1") + "/chat/completions"
+        self.model, self.timeout, self.retries = model, float(timeout), int(retries)
+        self.fallback = fallback or RulesBackend()
+        self.api_key = api_key
+
+    def _ask(self, context: dict) -> str:
+        body = {"model": self.model, "temperature": 0.0, "max_tokens": 64,
+                "messages": [{"role": "system", "content": SYSTEM_PROMPT},
+                             {"role": "user", "content": json.dumps(context)}]}
+        headers = {"Content-Type": "application/json"}
+        if self.api_key:
+            headers["Authorization"] = f"Bearer {self.api_key}"
+        req = urllib.request.Request(self.url, json.dumps(body).encode(), headers)
+        with urllib.request.urlopen(req, timeout=self.timeout) as resp:
+            data = json.loads(resp.read().decode())
+        try:
+            return data["choices"][0]["message"]["content"]
+        except (KeyError, IndexError, TypeError) as exc:
+            raise ActionError(f"the server's reply has no choices[0].message.content: {str(data)[:120]}") from exc
+
+    def decide(self, context: dict) -> Decision:
+        t0 = time.perf_counter()
+        errors, raw = [], None
+        for _ in range(self.retries + 1):
+            try:
+                raw = self._ask(context)
+                action = validate_action(raw, context["O"])
+                return Decision(action, "model", self.name, raw=raw, errors=errors, seconds=time.perf_counter() - t0)
+            except (ActionError, urllib.error.URLError, TimeoutError, OSError, json.JSONDecodeError) as exc:
+                errors.append(f"{type(exc).__name__}: {exc}"[:200])
+        d = self.fallback.decide(context)
+        return Decision(d.action, d.reason, self.name, raw=raw, fallback=True, errors=errors, seconds=time.perf_counter() - t0)
+
+
+class LlamaCppBackend:
+    """A local GGUF model through llama-cpp-python, choosing among the allowed action names by the
+    log-probability of each name as the continuation of the prompt (output constrained to them).
+
+    Parameters
+    ----------
+    model_path : path of a GGUF file
+    n_threads : int
+    """
+
+    name = "llamacpp"
+
+    def __init__(self, model_path, n_threads: int = 2, fallback: RulesBackend | None = None):
+        try:
+            import llama_cpp
+        except ImportError as exc:
+            raise BackendError("the llamacpp backend needs llama-cpp-python, which is not in environment.lock "
+                               "(it builds from source, ~5 min): .venv/bin/pip install llama-cpp-python, "
+                               "or use --backend openai with a running server, or --backend rules") from exc
+        from pathlib import Path
+
+        if not Path(model_path).exists():
+            raise BackendError(f"GGUF model {model_path} not found")
+        self.llm = llama_cpp.Llama(model_path=str(model_path), n_threads=n_threads, n_ctx=2048, logits_all=True, verbose=False)
+        self.fallback = fallback or RulesBackend()
+
+    def decide(self, context: dict) -> Decision:
+        t0 = time.perf_counter()
+        prompt = f"{SYSTEM_PROMPT}\nContext: {json.dumps(context)}\nAction:"
+        try:
+            scores = {}
+            for name in context["O"]:
+                out = self.llm.create_completion(prompt + " " + name, max_tokens=1, echo=True, logprobs=1, temperature=0.0)
+                lp = out["choices"][0]["logprobs"]["token_logprobs"]
+                n_name = len(self.llm.tokenize((" " + name).encode(), add_bos=False))
+                scores[name] = float(sum(v for v in lp[-n_name - 1:-1] if v is not None))
+            action = validate_action(max(scores, key=scores.get), context["O"])
+            return Decision(action, "model", self.name, raw=json.dumps(scores), seconds=time.perf_counter() - t0)
+        except Exception as exc:  # noqa: BLE001 -- any model failure falls back to the rules, logged
+            d = self.fallback.decide(context)
+            return Decision(d.action, d.reason, self.name, fallback=True, errors=[f"{type(exc).__name__}: {exc}"[:200]],
+                            seconds=time.perf_counter() - t0)
+
+
+def make_backend(name: str, **kwargs):
+    """``rules``, ``openai`` (``url=...``) or ``llamacpp`` (``model_path=...``)."""
+    if name == "rules":
+        return RulesBackend(kwargs.get("limits"))
+    if name == "openai":
+        if "url" not in kwargs:
+            raise BackendError("the openai backend needs a server URL (--llm-url http://127.0.0.1:8000)")
+        return OpenAIBackend(**kwargs)
+    if name == "llamacpp":
+        if "model_path" not in kwargs:
+            raise BackendError("the llamacpp backend needs a GGUF file (--llm-model PATH)")
+        return LlamaCppBackend(**kwargs)
+    raise BackendError(f"unknown backend {name!r}; expected one of rules, openai, llamacpp")
+
+
+__all__ = ["ACTIONS", "BackendError", "Decision", "RuleLimits", "RulesBackend", "OpenAIBackend", "LlamaCppBackend",
+           "make_backend"]

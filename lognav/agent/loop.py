@@ -1,0 +1,227 @@
+"""The agent: runs one navigation task, from instruction to arrival or an error report.
+
+Each decision: build the context (:mod:`lognav.agent.context`), ask the backend
+(:mod:`lognav.agent.backends`), validate the action against those available now, carry it out
+(query + global plan, the executor's navigation, local or global replans), and log the context,
+the answer and what was done as one JSON line.
+
+Beyond the paper (its stated limitation, scene changes not folded back into the map): with
+``AgentConfig.fold_changes`` the live occupancy map (obstacles the robot saw during a task) and
+the entrances it found blocked are kept for the next task, so the next plan avoids them from the
+start. Without it every task starts from the map as it was built.
+
+Usage::
+
+    agent = NavigationAgent(env, graph, occupancy, query=GoalQuery(bundle, encoder), planner=LocalPlanner.load())
+    result = agent.run(Instruction(text="the bed in the bedroom"), start=Pose2D(1.0, 2.0, 0.0))
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..memory.occupancy import OccupancyMap
+from ..memory.topology import TopoGraph
+from ..planning.executor import Executor, ExecutorConfig, live_map
+from ..planning.global_plan import GlobalPlanConfig, PlanError
+from ..sim.env import Env, Stop
+from ..sim.robot import Pose2D
+from .actions import ACTIONS
+from .backends import RulesBackend
+from .context import build_context
+
+FAILURES = ("not_found", "plan_failed", "stuck", "timeout")
+"""Why a task can end in an error report (the runner adds ``wrong_p_end`` from ground truth)."""
+
+
+@dataclass
+class Instruction:
+    """What to reach: a text, an image, a 3D point, or an already known goal point."""
+
+    text: str | None = None
+    image: np.ndarray | None = None
+    """(h, w, 3) uint8, a view of the goal object."""
+    point: tuple | None = None
+    """(3,) float, world frame [m]: a goal point, snapped by the query to the nearest observed surface."""
+    p_end: tuple | None = None
+    """(3,) float, world frame [m]: used as the goal as it is (the oracle-goal variant)."""
+
+    def to_dict(self) -> dict:
+        return {"text": self.text, "has_image": self.image is not None,
+                "point": None if self.point is None else [float(v) for v in self.point],
+                "given_goal": self.p_end is not None}
+
+
+@dataclass(frozen=True)
+class AgentConfig:
+    """The task loop."""
+
+    max_control_steps: int = 500
+    """Control steps (depth frames) per task (habitat's episode limit is 500 actions)."""
+    max_decisions: int = 40
+    """Decisions per task; the last one is always an error report if the task is not over."""
+    fold_changes: bool = False
+    """Keep what the robot saw (live map, blocked entrances) for the next task (beyond the paper)."""
+
+
+@dataclass
+class TaskResult:
+    """How a task ended (as the robot knows it: no ground truth here)."""
+
+    outcome: str
+    """``"arrived"`` or ``"error"``."""
+    reason: str
+    failure: str | None
+    """One of :data:`FAILURES` for an error."""
+    position: list
+    p_end: list | None
+    plans: list
+    execution: dict
+    decisions: int
+    seconds: float
+    goal_confidence: float | None = None
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+class NavigationAgent:
+    """Runs tasks in an :class:`Env` on a built scene memory.
+
+    Parameters
+    ----------
+    env : Env
+    graph : TopoGraph
+    occupancy : OccupancyMap
+        The map as built (copied; never changed).
+    query : lognav.memory.query.GoalQuery, optional
+        Needed for text, image and point instructions.
+    planner : LocalPlanner, optional
+        Needed unless ``executor.planner == "grid"``.
+    backend : RulesBackend, OpenAIBackend or LlamaCppBackend
+    log_path : path, optional
+        Decision log (JSON lines, appended).
+    """
+
+    def __init__(self, env: Env, graph: TopoGraph, occupancy: OccupancyMap, query=None, planner=None, backend=None,
+                 config: AgentConfig | None = None, executor: ExecutorConfig | None = None,
+                 plan_config: GlobalPlanConfig | None = None, log_path=None):
+        self.env, self.graph, self.query, self.planner = env, graph, query, planner
+        self.base_occupancy = occupancy
+        self.backend = backend or RulesBackend()
+        self.config = config or AgentConfig()
+        self.executor_config = executor or ExecutorConfig()
+        self.plan_config = plan_config
+        self.log_path = Path(log_path) if log_path else None
+        self.kept_occupancy: OccupancyMap | None = None
+        self.kept_blocked: set = set()
+
+    # -- the goal ----------------------------------------------------------------------------------
+    def _goal(self, instruction: Instruction):
+        """(p_end or None, confidence, message)."""
+        if instruction.p_end is not None:
+            return np.asarray(instruction.p_end, float), 1.0, "given"
+        if self.query is None:
+            return None, 0.0, "no query available for this instruction"
+        if instruction.image is not None:
+            r = self.query.image(instruction.image)
+        elif instruction.point is not None:
+            r = self.query.point(instruction.point)
+        elif instruction.text:
+            r = self.query.text(instruction.text)
+        else:
+            return None, 0.0, "empty instruction"
+        return (np.asarray(r.p_end, float) if r.found else None), float(r.confidence), r.message or "found"
+
+    def _allowed(self, status: dict, has_plan: bool) -> list:
+        event = status.get("event")
+        allowed = ["plan", "report_error"]
+        if has_plan:
+            allowed += ["navigate", "replan_local", "replan_global"]
+        if event == "arrived":
+            allowed.append("done")
+        return [a for a in ACTIONS if a in allowed]
+
+    def _log(self, record: dict) -> None:
+        if self.log_path is None:
+            return
+        self.log_path.parent.mkdir(parents=True, exist_ok=True)
+        with self.log_path.open("a") as f:
+            f.write(json.dumps(record, default=lambda o: np.asarray(o).tolist()) + "\n")
+
+    def run(self, instruction: Instruction, start: Pose2D) -> TaskResult:
+        """Run one task from ``start`` (raises :class:`~lognav.errors.PoseError` inside an obstacle)."""
+        t0 = time.perf_counter()
+        cfg = self.config
+        last = self.env.reset(start)
+        base = self.kept_occupancy if (cfg.fold_changes and self.kept_occupancy is not None) else self.base_occupancy
+        occupancy = live_map(base)
+        ex = Executor(self.env, occupancy, self.graph, self.planner, self.executor_config, self.plan_config)
+        ex.last = last
+        if cfg.fold_changes:
+            ex.blocked_entrances |= self.kept_blocked
+        status = {"event": "start", "local_replans_segment": 0, "global_replans": 0}
+        plans, actions, p_end, confidence = [], [], None, None
+        outcome, reason, failure = "error", "decision budget exhausted", "stuck"
+        segment_seen = -1
+        for k in range(cfg.max_decisions):
+            has_plan = ex.plan is not None
+            if has_plan and ex.segment != segment_seen:
+                segment_seen, status["local_replans_segment"] = ex.segment, 0
+            status["steps_left"] = cfg.max_control_steps - ex.log.steps
+            allowed = self._allowed(status, has_plan) if k < cfg.max_decisions - 1 else ["report_error"]
+            context = build_context(instruction.to_dict(), self.graph, dict(status), plans, np.asarray(ex.log.path or [last.pose.xy.tolist()]),
+                                    allowed, actions, ex.blocked_entrances)
+            decision = self.backend.decide(context)
+            action = decision.action if decision.action in allowed else "report_error"
+            actions.append(action)
+            before = dict(status)
+            if action == "plan":
+                p_end, confidence, message = self._goal(instruction)
+                if p_end is None:
+                    status.update(event="not_found", detail=message)
+                else:
+                    try:
+                        plan = ex.plan_to(p_end)
+                        plans.append({**plan.to_dict(), "why": "plan"})
+                        status.update(event="planned", detail="")
+                    except PlanError as exc:
+                        status.update(event="plan_failed", detail=f"{exc.reason}: {exc}")
+            elif action == "navigate":
+                st = ex.navigate(max(0, cfg.max_control_steps - ex.log.steps))
+                status.update(event=st.event, detail=st.detail, segment=st.segment)
+            elif action == "replan_local":
+                status["local_replans_segment"] = status.get("local_replans_segment", 0) + 1
+                ok = ex.replan_local()
+                status.update(event="replanned_local" if ok else "replan_local_failed", detail="")
+            elif action == "replan_global":
+                status["global_replans"] = status.get("global_replans", 0) + 1
+                try:
+                    plan = ex.replan_global()
+                    plans.append({**plan.to_dict(), "why": f"replan_global (blocked {sorted(ex.blocked_entrances)})"})
+                    status.update(event="replanned_global", detail="", local_replans_segment=0)
+                    segment_seen = 0
+                except PlanError as exc:
+                    status.update(event="plan_failed", detail=f"{exc.reason}: {exc}")
+            elif action == "done":
+                outcome, reason, failure = "arrived", "arrived at the approach point", None
+            elif action == "report_error":
+                event = before.get("event")
+                failure = ("not_found" if event == "not_found" else "plan_failed" if event == "plan_failed"
+                           else "timeout" if event in ("step_limit", "episode_over") or status["steps_left"] <= 0 else "stuck")
+                reason = f"{event}: {before.get('detail', '')}".strip(": ")
+            self._log({"decision": k, "context": context, "answer": asdict(decision), "action_taken": action,
+                       "status_after": dict(status)})
+            if action in ("done", "report_error"):
+                break
+        self.env.step(Stop(outcome))
+        if cfg.fold_changes:
+            self.kept_occupancy, self.kept_blocked = occupancy, set(ex.blocked_entrances)
+        return TaskResult(outcome, reason, failure, ex.pose.xy.round(3).tolist(),
+                          None if p_end is None else np.round(p_end, 3).tolist(), plans, ex.log.to_dict(),
+                          len(actions), round(time.perf_counter() - t0, 3), confidence)

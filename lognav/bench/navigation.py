@@ -1,0 +1,115 @@
+"""``lognav bench navigation``: SR and SPL of the whole system, task by task, beside its variants.
+
+Variants, all in the same harness on the same episodes (:mod:`lognav.eval.runner`):
+
+* ``lognav``: query -> global plan over G -> learned local planner -> executor, rules agent;
+* ``oracle_goal``: the same with the true goal point (separates query errors from navigation);
+* ``grid_local``: the query and plan of ``lognav``, the live-map grid planner in place of the
+  learned one (the local-planning ablation's classical side).
+
+Houses: the default EVAL procedural houses and the shipped ProcTHOR houses. Per-episode records
+are appended under the cache (``navigation/<variant>-<key>/<house>.jsonl``) as they finish, so an
+interrupted run resumes; the figures, per-house summaries and the records go to
+``paper_results/bench/navigation.json``. The paper's MP3D numbers are shown beside ours as
+reference data (a different dataset, simulator and perception: not comparable one to one).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import time
+from dataclasses import asdict, replace
+from pathlib import Path
+
+from tqdm.auto import tqdm
+
+from ..encoders import load_encoder
+from ..eval.runner import RunnerConfig, read_records, run_house, summarize
+from ..io.cache import cache_dir as cache_folder
+from ..planning.local_planner import LocalPlanner
+from ..provenance import provenance, write_json
+from ..scenes.procedural import generate_house
+from ..scenes.procthor import load_procthor, procthor_houses
+from ..seeds import DEFAULT_EVAL_HOUSES
+
+PAPER_MP3D = {"objectnav": {"sr": 0.856, "spl": 0.797}, "instancenav_text": {"sr": 0.786, "spl": 0.701},
+              "instancenav_image": {"sr": 0.673, "spl": 0.582}}
+"""LOG-Nav's reported MP3D results (the paper's Table 1), reference data only."""
+
+VARIANTS = {
+    "lognav": RunnerConfig(),
+    "oracle_goal": RunnerConfig(oracle=True),
+    "grid_local": RunnerConfig(planner="grid"),
+}
+"""Named runner configs (``dataclasses.replace`` of the default)."""
+
+TARGETS = {"lognav_objectnav_sr": 0.90, "lognav_objectnav_spl": 0.80, "lognav_instancenav_text_sr": 0.85,
+           "lognav_instancenav_image_sr": 0.80, "oracle_goal_all_sr": 0.97}
+"""The issue's targets, reported beside the figures (met or missed, never hidden)."""
+
+
+def _houses(seeds, n_procthor: int) -> list:
+    out = [(f"procedural_{s}", lambda s=s: generate_house(int(s))) for s in seeds]
+    if n_procthor:
+        try:
+            paths = procthor_houses()[:n_procthor]
+        except FileNotFoundError:
+            paths = []
+        out += [(f"procthor_{p.stem}", lambda p=p: load_procthor(p)) for p in paths]
+    return out
+
+
+def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: int = 10, episodes_per_task: int = 20,
+        variants=tuple(VARIANTS), cache_dir=None, progress: bool = True) -> dict:
+    """Run every variant on every house (resuming from the cached records) and write ``navigation.json``."""
+    t_start = time.perf_counter()
+    encoder = load_encoder()
+    planner = LocalPlanner.load()
+    houses = _houses(seeds, n_procthor)
+    figures, per_house, all_records, durations = {}, {}, {}, {}
+    for variant in variants:
+        cfg = replace(VARIANTS[variant], episodes_per_task=episodes_per_task)
+        key = hashlib.sha256(json.dumps({"config": asdict(cfg), "weights": planner.metadata.get("weights_sha256"),
+                                         "code": _navigation_digest()}, sort_keys=True, default=str).encode()).hexdigest()[:16]
+        folder = cache_folder("navigation", cache_dir) / f"{variant}-{key}"
+        t0 = time.perf_counter()
+        records = []
+        for name, load in tqdm(houses, desc=f"navigation ({variant})", disable=not progress):
+            path = folder / f"{name}.jsonl"
+            recs = run_house(load(), path, cfg, encoder=encoder, planner=planner if cfg.planner == "learned" else None,
+                             cache_dir=cache_dir, progress=progress)
+            per_house.setdefault(variant, {})[name] = summarize(recs)
+            records += recs
+        durations[variant] = round(time.perf_counter() - t0, 1)
+        all_records[variant] = records
+        for suite, rs in (("", records), ("procedural_", [r for r in records if r["scene"].startswith("procedural")]),
+                          ("procthor_", [r for r in records if not r["scene"].startswith("procedural")])):
+            for task, s in summarize(rs).items():
+                figures[f"{variant}_{suite}{task}_sr"] = s["sr"]
+                figures[f"{variant}_{suite}{task}_spl"] = s["spl"]
+                figures[f"{variant}_{suite}{task}_n"] = s["n"]
+    targets = {k: {"target": v, "ours": figures.get(k), "met": bool(figures.get(k, -1) >= v)} for k, v in TARGETS.items()
+               if k in figures}
+    causes = {v: summarize(rs).get("all", {}).get("failure_causes", {}) for v, rs in all_records.items()}
+    payload = {"figures": figures, "targets": targets, "failure_causes": causes, "paper_mp3d": PAPER_MP3D,
+               "per_house": per_house, "records": all_records,
+               "provenance": provenance(config={"variants": {v: asdict(replace(VARIANTS[v], episodes_per_task=episodes_per_task))
+                                                             for v in variants}, "planner": planner.metadata},
+                                        seeds={"houses": [h for h, _ in houses]},
+                                        durations={**durations, "total": round(time.perf_counter() - t_start, 1)})}
+    write_json(Path(out_dir) / "navigation.json", payload)
+    return figures
+
+
+def _navigation_digest() -> str:
+    """sha256 of the navigation code (agent, planning, eval): records made by older code are not reused."""
+    root = Path(__file__).resolve().parents[1]
+    h = hashlib.sha256()
+    for sub in ("agent", "planning", "eval"):
+        for p in sorted((root / sub).rglob("*.py")):
+            h.update(p.read_bytes())
+    return h.hexdigest()
+
+
+__all__ = ["run", "VARIANTS", "TARGETS", "PAPER_MP3D", "read_records"]

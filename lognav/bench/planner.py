@@ -1,0 +1,110 @@
+"""``lognav bench planner``: the learned local planner beside A* on the same depth frames.
+
+Problems on EVAL houses: a robot pose on the true navigable grid, a goal 1-4 m ahead within
++-40 deg that a path of at most 1.6 x the straight line reaches on the true grid (a local
+problem: what the executor hands the planner). Both planners get the same depth image at the
+learned planner's resolution and the same goal in the robot frame. Scored against ground truth:
+
+* ``collision_free``: every point of the dense path (checked every 2 cm) is navigable for the
+  robot's footprint (:class:`~lognav.scenes.navigability.NavGrid`);
+* ``reached``: the path ends within ``reach_tolerance`` of the goal (iPlanner's 0.25 m);
+* ``ms_per_call``: median wall time of one call on one thread (depth in, dense path out).
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm.auto import tqdm
+
+from ..embodiment import EMBODIMENT
+from ..planning.classical import ClassicalPlanner
+from ..planning.local_planner import LocalPlanner, robot_to_world
+from ..provenance import provenance, write_json
+from ..scenes.navigability import NavGrid
+from ..scenes.procedural import generate_house
+from ..seeds import DEFAULT_EVAL_HOUSES
+from ..sim.camera import Camera, CameraConfig, camera_pose
+
+
+def local_problems(scene, grid: NavGrid, n: int, rng, goal_range=(1.0, 4.0), bearing_deg: float = 40.0,
+                   detour: float = 1.6) -> list[tuple]:
+    """``n`` (pose (x, y, yaw), goal (2,) robot frame) pairs: see the module docstring."""
+    out, tries = [], 0
+    while len(out) < n and tries < 50 * n:
+        tries += 1
+        xy = grid.sample_positions(1, rng)[0]
+        yaw = float(rng.uniform(-np.pi, np.pi))
+        dist, bearing = rng.uniform(*goal_range), np.deg2rad(rng.uniform(-bearing_deg, bearing_deg))
+        goal = np.array([dist * np.cos(bearing), dist * np.sin(bearing)])
+        goal_world = robot_to_world(goal, xy, yaw)[0]
+        if not grid.is_traversable(goal_world):
+            continue
+        if grid.geodesic_distance(xy, goal_world) > detour * dist + 0.2:
+            continue
+        out.append(((float(xy[0]), float(xy[1]), yaw), goal))
+    return out
+
+
+def path_collision_free(grid: NavGrid, path_world: np.ndarray, start_xy, step: float = 0.02) -> bool:
+    """Whether the polyline start -> path stays on the navigable grid (checked every ``step`` [m])."""
+    pts = np.vstack([np.asarray(start_xy, float)[:2], path_world])
+    for a, b in zip(pts[:-1], pts[1:]):
+        n = max(1, int(np.ceil(np.linalg.norm(b - a) / step)))
+        for t in np.linspace(0, 1, n + 1)[1:]:
+            if not grid.is_traversable(a + (b - a) * t):
+                return False
+    return True
+
+
+def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_per_house: int = 50, reach_tolerance: float = 0.25,
+        seed: int = 0) -> dict:
+    """Score both planners on local problems of ``seeds`` houses and write ``planner.json``."""
+    t_start = time.perf_counter()
+    learned = LocalPlanner.load()
+    cfg = learned.config
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    records = []
+    try:
+        for house in tqdm(seeds, desc="planner bench houses"):
+            scene = generate_house(int(house))
+            grid = NavGrid(scene)
+            camera = Camera(scene, CameraConfig(width=cfg.depth_width, height=cfg.depth_height))
+            classical = ClassicalPlanner(camera.config.intrinsics)
+            rng = np.random.default_rng([seed, int(house)])
+            for pose, goal in local_problems(scene, grid, n_per_house, rng):
+                depth = camera.render(camera_pose(pose[0], pose[1], pose[2], EMBODIMENT.camera_height)).depth
+                rec = {"house": int(house), "pose": np.round(pose, 3).tolist(), "goal": np.round(goal, 3).tolist()}
+                for name, planner in (("learned", learned), ("astar", classical)):
+                    plan = planner.plan(depth, goal)
+                    path_world = robot_to_world(plan.path, pose[:2], pose[2])
+                    rec[name] = {"collision_free": path_collision_free(grid, path_world, pose[:2]),
+                                 "reached": bool(np.linalg.norm(plan.path[-1] - goal) <= reach_tolerance),
+                                 "fear": round(plan.fear, 3), "ms": plan.seconds * 1e3,
+                                 "length_m": float(np.linalg.norm(np.diff(np.vstack([[0, 0], plan.path]), axis=0), axis=1).sum())}
+                records.append(rec)
+    finally:
+        torch.set_num_threads(threads)
+    figures = {"n_problems": len(records)}
+    for name in ("learned", "astar"):
+        rs = [r[name] for r in records]
+        figures[f"{name}_collision_free"] = float(np.mean([r["collision_free"] for r in rs]))
+        figures[f"{name}_reached"] = float(np.mean([r["reached"] for r in rs]))
+        figures[f"{name}_success"] = float(np.mean([r["collision_free"] and r["reached"] for r in rs]))
+        figures[f"{name}_ms_per_call"] = float(np.median([r["ms"] for r in rs]))
+    collided = [r["learned"]["fear"] for r in records if not r["learned"]["collision_free"]]
+    clean = [r["learned"]["fear"] for r in records if r["learned"]["collision_free"]]
+    figures["learned_fear_mean_colliding"] = float(np.mean(collided)) if collided else float("nan")
+    figures["learned_fear_mean_free"] = float(np.mean(clean)) if clean else float("nan")
+    figures = {k: (round(v, 4) if isinstance(v, float) else v) for k, v in figures.items()}
+    payload = {**figures, "records": records,
+               "provenance": provenance(config={"n_per_house": n_per_house, "reach_tolerance_m": reach_tolerance,
+                                                "planner": learned.metadata, "threads": 1},
+                                        seeds={"houses": [int(s) for s in seeds], "problems": seed},
+                                        durations={"total": round(time.perf_counter() - t_start, 2)})}
+    write_json(Path(out_dir) / "planner.json", payload)
+    return figures

@@ -1,0 +1,197 @@
+"""Global plan: from the start and the goal point to sparse waypoints over the topometric graph G.
+
+The paper's global planner: the shortest route over G (region and entrance vertices, edges
+weighted by their metric length on the observed map) from the start's region to the goal's,
+reduced to the entrances it passes, V = v_1..v_n, and ended at an *approach point*: a cell of the
+observed traversable space the robot can reach from where it stands, close enough to the goal
+``p_end`` to count as there and as near the start as possible (:func:`approach_point`; an
+object's own point lies in the obstacle it is). A goal in the start's region needs no entrance.
+
+Everything here reads the robot's own map only (its :class:`~lognav.memory.occupancy.OccupancyMap`
+and G), never ground truth. Entrances or through edges the executor found blocked are passed back
+as ``avoid_entrances`` / ``avoid_edges`` for a global replan.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import ndimage
+from skimage.graph import MCP_Geometric
+
+from ..errors import LognavError
+from ..memory.occupancy import OccupancyMap
+from ..memory.topology import TopoGraph, TopologyError
+
+
+class PlanError(LognavError, ValueError):
+    """No plan exists on the robot's map; ``reason`` is one of :data:`PLAN_FAILURES`."""
+
+    def __init__(self, reason: str, message: str):
+        self.reason = reason
+        super().__init__(message)
+
+
+PLAN_FAILURES = ("start_off_map", "goal_off_map", "unreachable", "no_route")
+"""Why a global plan can fail."""
+
+
+@dataclass(frozen=True)
+class GlobalPlanConfig:
+    """Global planning parameters."""
+
+    clearance: float | None = None
+    """Clearance of the approach point and the reachable space from observed obstacles and unknown
+    cells [m]; ``None``: the occupancy map's robot radius."""
+    max_approach_distance: float = 1.5
+    """The approach point may lie at most this far from ``p_end`` in the plane [m] (a goal farther
+    from any reachable cell is unreachable)."""
+    start_snap: float = 0.4
+    """A start this close to the reachable space is snapped onto it [m] (the robot's own footprint
+    can be unseen floor)."""
+    stop_radius: float = 0.75
+    """The approach point is the reachable cell within this planar distance of ``p_end`` that is
+    nearest the start along the reachable space [m]: success asks 1.0 m from the object, less the
+    executor's 0.25 m goal tolerance. Where no reachable cell is this close, the nearest one."""
+
+
+@dataclass
+class GlobalPlan:
+    """A route over G reduced to waypoints.
+
+    Attributes
+    ----------
+    waypoints : (n, 2) float, world frame [m]
+        v_1..v_n: the entrances passed, then the approach point (always last).
+    entrances : list of str
+        The entrance vertex ids of the waypoints (one fewer than the waypoints).
+    regions : list of str
+        The regions crossed, the start's first and the goal's last.
+    approach : (2,) float, world frame [m]
+        Where the robot should stop (:func:`approach_point`).
+    approach_distance : float [m]
+        Planar distance from the approach point to ``p_end``.
+    length : float [m]
+        Polyline length start -> waypoints (a lower bound of the path).
+    """
+
+    waypoints: np.ndarray
+    entrances: list
+    regions: list
+    approach: np.ndarray
+    approach_distance: float
+    length: float
+    start: np.ndarray = field(default_factory=lambda: np.zeros(2))
+
+    def to_dict(self) -> dict:
+        """JSON-ready form (for the agent's context and the decision log)."""
+        return {"waypoints": np.round(self.waypoints, 3).tolist(), "entrances": list(self.entrances),
+                "regions": list(self.regions), "approach": np.round(self.approach, 3).tolist(),
+                "approach_distance_m": round(float(self.approach_distance), 3), "length_m": round(float(self.length), 3)}
+
+
+def reachable_mask(occupancy: OccupancyMap, start_xy, clearance: float, snap: float) -> np.ndarray:
+    """(rows, cols) bool: the observed traversable cells connected to the start (8-connected).
+
+    Raises
+    ------
+    PlanError
+        ``start_off_map`` if no traversable cell lies within ``snap`` of the start.
+    """
+    trav = occupancy.traversable(clearance)
+    frame = occupancy.frame
+    cell = frame.to_cells(np.asarray(start_xy, float)[:2])[0]
+    labels, _ = ndimage.label(trav, structure=np.ones((3, 3)))
+    r = int(np.ceil(snap / occupancy.resolution))
+    r0, c0 = max(cell[0] - r, 0), max(cell[1] - r, 0)
+    win = labels[r0:cell[0] + r + 1, c0:cell[1] + r + 1]
+    cells = np.argwhere(win > 0)
+    if len(cells) == 0:
+        raise PlanError("start_off_map", f"the start ({start_xy[0]:.2f}, {start_xy[1]:.2f}) m is not on the robot's "
+                        f"traversable map (nothing within {snap} m); explore from there first or move the robot")
+    near = cells[np.argmin(np.linalg.norm(cells + [r0, c0] - cell, axis=1))]
+    return labels == win[tuple(near)]
+
+
+def approach_point(reachable: np.ndarray, occupancy: OccupancyMap, p_end, max_distance: float, start_xy=None,
+                   stop_radius: float = 0.0) -> tuple[np.ndarray, float]:
+    """Where to stop for ``p_end``: of the reachable cells within ``stop_radius`` of it (planar), the
+    one nearest ``start_xy`` along the reachable space; else the reachable cell nearest ``p_end``.
+
+    Returns
+    -------
+    (2,) float [m], float distance [m]
+
+    Raises
+    ------
+    PlanError
+        ``unreachable`` if the nearest reachable cell is farther than ``max_distance``.
+    """
+    p = np.asarray(p_end, float).reshape(-1)[:2]
+    cells = np.argwhere(reachable)
+    if len(cells) == 0:
+        raise PlanError("unreachable", "the robot's reachable space is empty")
+    xy = occupancy.frame.to_world(cells)
+    d = np.linalg.norm(xy - p, axis=1)
+    k = int(np.argmin(d))
+    if start_xy is not None and stop_radius > 0 and d[k] <= max_distance:
+        # candidates on the goal's side of any wall: within stop_radius of p_end in the plane and
+        # along the reachable space from the reachable cell nearest it
+        costs = np.where(reachable, 1.0, np.inf)
+        from_goal, _ = MCP_Geometric(costs, fully_connected=True).find_costs([tuple(cells[k])])
+        res = occupancy.resolution
+        close = np.nonzero((d <= stop_radius) & (from_goal[cells[:, 0], cells[:, 1]] * res <= stop_radius))[0]
+        if len(close):
+            start = occupancy.frame.to_cells(np.asarray(start_xy, float)[:2])[0]
+            if not (occupancy.frame.inside(start[None])[0] and reachable[tuple(start)]):
+                start = cells[np.argmin(np.linalg.norm(cells - start, axis=1))]
+            from_start, _ = MCP_Geometric(costs, fully_connected=True).find_costs([tuple(start)])
+            k = int(close[np.argmin(from_start[cells[close, 0], cells[close, 1]])])
+    if d[k] > max_distance:
+        raise PlanError("unreachable", f"the goal ({p[0]:.2f}, {p[1]:.2f}) m is {d[k]:.2f} m from the nearest place the "
+                        f"robot can reach (at most {max_distance} m allowed): it lies outside the reachable map")
+    return xy[k], float(d[k])
+
+
+def plan_global(graph: TopoGraph, occupancy: OccupancyMap, start_xy, p_end, config: GlobalPlanConfig | None = None,
+                avoid_entrances=(), avoid_edges=(), reachable: np.ndarray | None = None) -> GlobalPlan:
+    """Plan from ``start_xy`` to the goal point ``p_end`` over G.
+
+    Parameters
+    ----------
+    graph : TopoGraph
+    occupancy : OccupancyMap
+        The robot's map (the one G was built on, plus what it has seen since).
+    start_xy : (2,) float, world frame [m]
+    p_end : (2,) or (3,) float, world frame [m]
+        The goal point (from a query: a point on the object's surface).
+    config : GlobalPlanConfig
+    avoid_entrances, avoid_edges
+        Found blocked (see :meth:`TopoGraph.shortest_route`).
+    reachable : (rows, cols) bool, optional
+        Precomputed :func:`reachable_mask`.
+
+    Raises
+    ------
+    PlanError
+        With ``reason`` in :data:`PLAN_FAILURES`.
+    """
+    cfg = config or GlobalPlanConfig()
+    clearance = occupancy.config.agent_radius if cfg.clearance is None else cfg.clearance
+    start_xy = np.asarray(start_xy, float).reshape(-1)[:2]
+    if reachable is None:
+        reachable = reachable_mask(occupancy, start_xy, clearance, cfg.start_snap)
+    approach, approach_distance = approach_point(reachable, occupancy, p_end, cfg.max_approach_distance, start_xy,
+                                                 cfg.stop_radius)
+    try:
+        route = graph.shortest_route(start_xy, approach, avoid_entrances=avoid_entrances, avoid_edges=avoid_edges)
+    except TopologyError as exc:
+        reason = "no_route" if "not connected" in str(exc) else ("start_off_map" if "start" in str(exc) else "goal_off_map")
+        raise PlanError(reason, f"no route over the scene graph: {exc}") from exc
+    entrances = [s.id for s in route if s.kind == "entrance"]
+    regions = [s.id for s in route if s.kind == "region"]
+    waypoints = np.array([s.position for s in route if s.kind == "entrance"] + [approach], float).reshape(-1, 2)
+    pts = np.vstack([start_xy, waypoints])
+    length = float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())
+    return GlobalPlan(waypoints, entrances, regions, approach, approach_distance, length, start_xy)

@@ -1,0 +1,127 @@
+"""Navigation: global plan over G, the executor and the agent in a three-room ring, scene changes."""
+
+import numpy as np
+import pytest
+
+from lognav.agent.loop import AgentConfig, Instruction, NavigationAgent
+from lognav.bench.topology import scan_occupancy
+from lognav.memory.topology import build_topology
+from lognav.planning.executor import ExecutorConfig
+from lognav.planning.global_plan import PlanError, plan_global
+from lognav.scenes.model import Door, Room, Scene, Wall
+from lognav.sim.camera import CameraConfig
+from lognav.sim.env import Env
+from lognav.sim.robot import Pose2D
+
+DOOR_AB, DOOR_AC, DOOR_BC = np.array([4.0, 1.5]), np.array([2.0, 3.0]), np.array([6.0, 3.0])
+
+
+def ring_scene(close=()) -> Scene:
+    """Rooms a = [0, 4] x [0, 3], b = [4, 8] x [0, 3], c = [0, 8] x [3, 6]; 1 m doors a-b (x = 4),
+    a-c and b-c (y = 3): two routes from a to b. Doors named in ``close`` are walled up."""
+    outer = [(0, 0), (8, 0), (8, 6), (0, 6)]
+    walls = [Wall(f"w{i}", outer[i], outer[(i + 1) % 4]) for i in range(4)]
+    walls.append(Wall("mid", (4, 0), (4, 3), holes=[] if "ab" in close else [(1.0, 2.0, 0.0, 2.1)]))
+    holes = [h for name, h in (("ac", (1.5, 2.5, 0.0, 2.1)), ("bc", (5.5, 6.5, 0.0, 2.1))) if name not in close]
+    walls.append(Wall("h", (0, 3), (8, 3), holes=holes))
+    rooms = [Room("a", "bedroom", [(0, 0), (4, 0), (4, 3), (0, 3)]),
+             Room("b", "office", [(4, 0), (8, 0), (8, 3), (4, 3)]),
+             Room("c", "living room", [(0, 3), (8, 3), (8, 6), (0, 6)])]
+    doors = [Door(n, p, 1.0, yaw, rooms_, wall) for n, p, yaw, rooms_, wall in
+             (("ab", DOOR_AB, np.pi / 2, ("a", "b"), "mid"), ("ac", DOOR_AC, 0.0, ("a", "c"), "h"),
+              ("bc", DOOR_BC, 0.0, ("b", "c"), "h")) if n not in close]
+    return Scene("ring", rooms, walls, doors, [])
+
+
+@pytest.fixture(scope="module")
+def ring_memory():
+    scene = ring_scene()
+    occ = scan_occupancy(scene, n_poses=40, seed=0)
+    return scene, occ, build_topology(occ)
+
+
+def _entrance_near(graph, xy):
+    return min(graph.entrance_ids, key=lambda e: np.linalg.norm(graph.position(e) - xy))
+
+
+def test_the_graph_has_the_three_doors(ring_memory):
+    _, _, graph = ring_memory
+    assert len(graph.region_ids) == 3 and len(graph.entrance_ids) == 3
+    for door in (DOOR_AB, DOOR_AC, DOOR_BC):
+        assert np.linalg.norm(graph.position(_entrance_near(graph, door)) - door) < 0.3
+
+
+def test_a_goal_in_the_start_region_needs_no_entrance(ring_memory):
+    _, occ, graph = ring_memory
+    plan = plan_global(graph, occ, (1.0, 1.0), (3.0, 2.0, 0.4))
+    assert plan.entrances == [] and len(plan.regions) == 1
+    # the approach point: close enough to count as there (0.75 m), on the side facing the start
+    assert np.linalg.norm(plan.waypoints[-1] - (3.0, 2.0)) == pytest.approx(0.75, abs=0.06)
+    assert np.linalg.norm(plan.waypoints[-1] - (1.0, 1.0)) < np.hypot(2.0, 1.0) - 0.6
+
+
+def test_route_through_the_door_and_around_a_blocked_one(ring_memory):
+    _, occ, graph = ring_memory
+    plan = plan_global(graph, occ, (1.0, 1.5), (7.0, 1.5, 0.4))
+    ab = _entrance_near(graph, DOOR_AB)
+    assert plan.entrances == [ab]
+    assert plan.length == pytest.approx(6.0 - 0.75, abs=0.3)
+    around = plan_global(graph, occ, (1.0, 1.5), (7.0, 1.5, 0.4), avoid_entrances={ab})
+    assert around.entrances == [_entrance_near(graph, DOOR_AC), _entrance_near(graph, DOOR_BC)]
+    assert plan.length + 1.0 < around.length < 2 * np.hypot(1.0, 1.5) + 4.0 + 0.1
+
+
+def test_approach_point_of_a_goal_in_an_obstacle_lies_on_reachable_floor(ring_memory):
+    _, occ, graph = ring_memory
+    plan = plan_global(graph, occ, (1.0, 1.5), (7.95, 1.5, 0.5))  # a point on the wall's face
+    assert occ.traversable()[tuple(occ.frame.to_cells(plan.approach)[0])]
+    assert 0.1 < plan.approach_distance <= 0.75
+
+
+@pytest.mark.parametrize("start, goal, reason", [((1.0, 1.5), (30.0, 1.5, 0.4), "unreachable"),
+                                                  ((-20.0, 1.5), (7.0, 1.5, 0.4), "start_off_map")])
+def test_plan_errors_say_why(ring_memory, start, goal, reason):
+    _, occ, graph = ring_memory
+    with pytest.raises(PlanError) as err:
+        plan_global(graph, occ, start, goal)
+    assert err.value.reason == reason
+
+
+def _agent(scene, occ, graph, **config):
+    env = Env(scene, CameraConfig(width=160, height=120))
+    return env, NavigationAgent(env, graph, occ, executor=ExecutorConfig(planner="grid"), config=AgentConfig(**config))
+
+
+def test_agent_arrives_through_the_door(ring_memory):
+    scene, occ, graph = ring_memory
+    env, agent = _agent(scene, occ, graph)
+    result = agent.run(Instruction(p_end=(7.0, 1.5, 0.4)), Pose2D(1.0, 1.5, 0.0))
+    assert result.outcome == "arrived", result.reason
+    assert np.linalg.norm(env.true_path[-1] - (7.0, 1.5)) < 1.0
+    assert result.execution["global_replans"] == 0
+    assert env.collisions == 0
+
+
+def test_a_closed_door_is_replanned_around_and_remembered(ring_memory):
+    _, occ, graph = ring_memory  # the map was built with the door open
+    closed = ring_scene(close=("ab",))
+    env, agent = _agent(closed, occ, graph, fold_changes=True)
+    first = agent.run(Instruction(p_end=(7.0, 1.5, 0.4)), Pose2D(1.0, 1.5, 0.0))
+    assert first.outcome == "arrived", first.reason
+    assert first.execution["global_replans"] >= 1
+    assert _entrance_near(graph, DOOR_AB) in agent.kept_blocked
+    assert np.linalg.norm(env.true_path[-1] - (7.0, 1.5)) < 1.0
+    # folded back: the next task plans around the closed door from the start
+    second = agent.run(Instruction(p_end=(7.0, 1.5, 0.4)), Pose2D(1.0, 1.5, 0.0))
+    assert second.outcome == "arrived" and second.execution["global_replans"] == 0
+    assert second.plans[0]["entrances"][0] == _entrance_near(graph, DOOR_AC)
+
+
+def test_no_route_left_ends_in_an_error_report_within_the_step_limit(ring_memory):
+    _, occ, graph = ring_memory
+    sealed = ring_scene(close=("ab", "bc"))
+    env, agent = _agent(sealed, occ, graph)
+    result = agent.run(Instruction(p_end=(7.0, 1.5, 0.4)), Pose2D(1.0, 1.5, 0.0))
+    assert result.outcome == "error"
+    assert result.failure in ("plan_failed", "stuck")
+    assert result.execution["steps"] <= AgentConfig().max_control_steps
