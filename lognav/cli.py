@@ -7,6 +7,14 @@ Sub-commands::
     lognav scene generate SEED OUT    a procedural house as scene JSON (+ --mesh FILE.glb|.ply)
     lognav scene procthor FILE OUT    import a ProcTHOR house JSON as a lognav scene
     lognav episodes SCENE TASK N OUT  sample a seeded episode set (SCENE: a scene JSON)
+    lognav map SCENE -o MAP           explore a house and build its scene memory (a map bundle)
+    lognav query MAP "the bed in the bedroom" [--image FILE]
+                                      the goal point p_end, its region and confidence, or "not found"
+    lognav navigate SCENE "..." [--image FILE] [--backend rules|llamacpp|openai]
+                                      one task end to end: decision log, top-down PNG, meshcat replay
+    lognav train planner              train the local planner (data/local_planner.pt)
+
+SCENE is a lognav scene JSON, ``procedural:SEED`` or ``procthor:FILE`` (a ProcTHOR house JSON).
 """
 
 from __future__ import annotations
@@ -85,6 +93,105 @@ def _episodes(args) -> int:
     return 0
 
 
+def _load_scene(spec: str):
+    """A scene from a lognav scene JSON, ``procedural:SEED`` or ``procthor:FILE``."""
+    from .errors import SceneError
+
+    if spec.startswith("procedural:"):
+        from .scenes.procedural import generate_house
+
+        try:
+            return generate_house(int(spec.split(":", 1)[1]))
+        except ValueError:
+            raise SceneError(f"{spec!r}: procedural:SEED needs an integer seed, e.g. procedural:10000") from None
+    if spec.startswith("procthor:"):
+        from .scenes.procthor import load_procthor
+
+        return load_procthor(spec.split(":", 1)[1])
+    from .scenes.model import Scene
+
+    if not Path(spec).exists():
+        raise SceneError(f"scene {spec!r} not found: give a lognav scene JSON, procedural:SEED or procthor:FILE")
+    return Scene.load(spec)
+
+
+def _read_image(path):
+    import numpy as np
+    from PIL import Image
+
+    from .errors import LognavError
+
+    try:
+        return np.asarray(Image.open(path).convert("RGB"))
+    except (OSError, ValueError) as exc:
+        raise LognavError(f"cannot read the goal image {path}: {exc}") from exc
+
+
+def _map(args) -> int:
+    import shutil
+
+    from .pipeline import map_scene
+
+    scene = _load_scene(args.scene)
+    mapped = map_scene(scene, progress=True)
+    out = Path(args.output)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(mapped.bundle_path, out)
+    g = mapped.bundle.graph
+    n_regions = sum(1 for n in g["nodes"] if n["kind"] == "region")
+    print(f"{scene.name}: coverage {mapped.exploration['coverage']:.2f}, {n_regions} regions, "
+          f"{len(mapped.bundle.points)} points -> {out}")
+    return 0
+
+
+def _query(args) -> int:
+    from .encoders import load_encoder
+    from .memory.bundle import load_bundle
+    from .memory.query import GoalQuery
+    from .memory.topology import TopoGraph
+
+    bundle = load_bundle(args.map)
+    query = GoalQuery(bundle, load_encoder())
+    result = query.image(_read_image(args.image)) if args.image else query.text(args.goal)
+    graph = TopoGraph.from_dict(bundle.graph)
+    if not result.found:
+        print(f"not found: {result.message}")
+        return 1
+    region = graph.region_of(result.p_end[:2])
+    rtype = graph.graph.nodes[region].get("room_type") if region else None
+    print(f"p_end = ({result.p_end[0]:.2f}, {result.p_end[1]:.2f}, {result.p_end[2]:.2f}) m, region {region} ({rtype}), "
+          f"confidence {result.confidence:.2f}")
+    return 0
+
+
+def _navigate(args) -> int:
+    from .navigate import navigate_task
+
+    image = _read_image(args.image) if args.image else None
+    backend_args = {}
+    if args.llm_url:
+        backend_args["url"] = args.llm_url
+    if args.llm_model:
+        backend_args["model_path"] = args.llm_model
+    start = tuple(args.start) if args.start else None
+    summary = navigate_task(_load_scene(args.scene), text=args.goal, image=image, backend=args.backend,
+                            backend_args=backend_args, out_dir=args.out, start=start, seed=args.seed)
+    r = summary["result"]
+    print(f"{r['outcome']}: {r['reason']} (path {summary['path_length_m']:.1f} m, {r['execution']['local_replans']} local "
+          f"and {r['execution']['global_replans']} global replans)")
+    for k, v in summary["files"].items():
+        print(f"  {k}: {v}")
+    return 0 if r["outcome"] == "arrived" else 1
+
+
+def _train(args) -> int:
+    if args.what == "planner":
+        from .planning.train_local import main as train_main
+    else:
+        from .encoders.train import main as train_main
+    return train_main([])
+
+
 def _paper(args) -> int:
     from .paper import run_paper
 
@@ -150,6 +257,34 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("out")
     p.add_argument("--seed", type=int, default=0)
     p.set_defaults(func=_episodes)
+
+    p = sub.add_parser("map", help="explore a house and build its scene memory")
+    p.add_argument("scene", help="scene JSON, procedural:SEED or procthor:FILE")
+    p.add_argument("-o", "--output", required=True, help="the map bundle to write (.lognav)")
+    p.set_defaults(func=_map)
+
+    p = sub.add_parser("query", help="where is the goal, in a built map")
+    p.add_argument("map", help="a map bundle from `lognav map`")
+    p.add_argument("goal", nargs="?", default="", help='text goal, e.g. "the bed in the bedroom"')
+    p.add_argument("--image", default=None, help="an image of the goal object instead of text")
+    p.set_defaults(func=_query)
+
+    p = sub.add_parser("navigate", help="one navigation task end to end")
+    p.add_argument("scene", help="scene JSON, procedural:SEED or procthor:FILE")
+    p.add_argument("goal", nargs="?", default="", help="text goal")
+    p.add_argument("--image", default=None, help="an image of the goal object instead of text")
+    p.add_argument("--backend", choices=["rules", "llamacpp", "openai"], default="rules")
+    p.add_argument("--llm-url", default=None, help="openai backend: server base URL, e.g. http://127.0.0.1:8000")
+    p.add_argument("--llm-model", default=None, help="llamacpp backend: a GGUF file")
+    p.add_argument("--start", type=float, nargs=3, metavar=("X", "Y", "YAW"), default=None,
+                   help="start pose [m, m, rad] (default: a seeded navigable pose)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the default start pose")
+    p.add_argument("--out", default="navigate_out", help="folder for the log, the PNG and the replay")
+    p.set_defaults(func=_navigate)
+
+    p = sub.add_parser("train", help="train a learned component")
+    p.add_argument("what", choices=["planner", "image-tower"])
+    p.set_defaults(func=_train)
     return parser
 
 

@@ -35,6 +35,14 @@ NOTEBOOKS = {
             "01_field_semantic.html": 1_000_000,
         },
     },
+    "02_navigation_episode.ipynb": {
+        "outputs": {
+            "02_plan_topdown.png": 15_000,
+            "02_local_plans_ego.png": 10_000,
+            "02_decisions.jsonl": 1_000,
+            "02_task.json": 500,
+        },
+    },
 }
 
 ALL = sorted(p.name for p in (REPO / "notebooks").glob("*.ipynb"))

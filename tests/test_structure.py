@@ -10,7 +10,7 @@ import networkx as nx
 import pytest
 
 LOGNAV = Path(__file__).resolve().parent.parent / "lognav"
-PUBLIC = ("scenes", "sim", "memory", "explore", "eval", "io", "encoders", "planning")
+PUBLIC = ("scenes", "sim", "memory", "explore", "eval", "io", "encoders", "planning", "agent")
 
 
 @pytest.mark.parametrize("name", PUBLIC)
@@ -71,7 +71,8 @@ def test_no_import_cycle_between_subpackages():
 
 def test_the_core_never_imports_viz_and_memory_never_explores():
     graph = layer_graph()
-    for unit in ("scenes", "sim", "memory", "explore", "encoders", "eval", "io"):
+    for unit in ("scenes", "sim", "memory", "explore", "encoders", "eval", "io", "planning", "agent"):
         assert "viz" not in nx.descendants(graph, unit), f"{unit} reaches viz"
     assert "explore" not in nx.descendants(graph, "memory"), "memory must not depend on exploration"
     assert not set(graph.successors("io")) - {"errors"}, "io is the bottom layer"
+

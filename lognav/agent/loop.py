@@ -120,6 +120,10 @@ class NavigationAgent:
         self.log_path = Path(log_path) if log_path else None
         self.kept_occupancy: OccupancyMap | None = None
         self.kept_blocked: set = set()
+        self.last_local_paths: list = []
+        """The learned planner's calls of the last task (pose, keypoints, fear), for display."""
+        self.last_step_seconds: list = []
+        """Wall time of each executor step of the last task [s]."""
 
     # -- the goal ----------------------------------------------------------------------------------
     def _goal(self, instruction: Instruction):
@@ -220,6 +224,8 @@ class NavigationAgent:
             if action in ("done", "report_error"):
                 break
         self.env.step(Stop(outcome))
+        self.last_local_paths = ex.log.local_paths
+        self.last_step_seconds = list(ex.log.step_seconds)
         if cfg.fold_changes:
             self.kept_occupancy, self.kept_blocked = occupancy, set(ex.blocked_entrances)
         return TaskResult(outcome, reason, failure, ex.pose.xy.round(3).tolist(),

@@ -120,6 +120,27 @@ BENCHMARKS: dict[str, BenchmarkSpec] = {spec.name: spec for spec in (
         headline=_rates("", _LOCALIZATION, 0.035) + (Figure("absent_not_found_rate", 0.04),
                                                      Figure("text_correct_but_not_found_rate", 0.03),
                                                      Figure("query_text_latency_100k_ms", timing=True))),
+    BenchmarkSpec(
+        "planner", "lognav.bench.planner",
+        "learned local planner beside A* on the same depth frames: collision-free and reached shares, ms per call",
+        quick={"seeds": (10000,), "n_per_house": 8},
+        # 500 problems: 0.02 is ten problems either way
+        headline=(Figure("learned_collision_free", 0.02), Figure("learned_reached", 0.02),
+                  Figure("astar_collision_free", 0.02), Figure("astar_reached", 0.02),
+                  Figure("learned_ms_per_call", timing=True), Figure("astar_ms_per_call", timing=True))),
+    BenchmarkSpec(
+        "loop", "lognav.bench.loop",
+        "time per control step of the navigation loop on one core (render, map update, planner, executor)",
+        quick={"n_episodes": 1},
+        headline=(Figure("executor_step_ms", timing=True), Figure("learned_planner_ms", timing=True))),
+    BenchmarkSpec(
+        "navigation", "lognav.bench.navigation",
+        "SR and SPL per task on the EVAL and ProcTHOR houses: LOG-Nav, oracle goal, grid local planner",
+        quick={"seeds": (10000,), "n_procthor": 0, "episodes_per_task": 2, "variants": ("lognav",)},
+        # 400 episodes per task: 0.02 is eight episodes either way
+        headline=(Figure("figures.lognav_objectnav_sr", 0.02), Figure("figures.lognav_objectnav_spl", 0.02),
+                  Figure("figures.lognav_instancenav_text_sr", 0.02), Figure("figures.lognav_instancenav_image_sr", 0.02),
+                  Figure("figures.oracle_goal_all_sr", 0.02))),
 )}
 """Every benchmark, in the order ``lognav paper`` runs them."""
 

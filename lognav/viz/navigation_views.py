@@ -68,3 +68,15 @@ def plot_local_plan(depth, keypoints_robot, intrinsics, fear: float | None = Non
     if fear is not None:
         ax.set_title(f"fear {fear:.2f}", fontsize=8)
     return ax
+
+
+def plot_ego_views(views):
+    """A row of ego depth views, each with its local plan (:func:`lognav.navigate.ego_views` records)."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(3.2 * len(views), 2.8))
+    for k, v in enumerate(views):
+        ax = fig.add_subplot(1, len(views), k + 1)
+        plot_local_plan(v["depth"], v["keypoints_robot"], v["intrinsics"], fear=v["fear"], ax=ax)
+        ax.set_title(f"step {v['step']}: fear {v['fear']:.2f}", fontsize=8)
+    return fig

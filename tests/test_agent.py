@@ -1,0 +1,136 @@
+"""The agent: action validation, the rules, the OpenAI-compatible backend over real HTTP, the decision log."""
+
+import json
+import socket
+import threading
+from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+
+import numpy as np
+import pytest
+
+from lognav.agent import (
+    ActionError,
+    BackendError,
+    OpenAIBackend,
+    RulesBackend,
+    build_context,
+    make_backend,
+    validate_action,
+)
+
+ALLOWED = ["plan", "navigate", "replan_local", "replan_global", "report_error"]
+
+
+@pytest.mark.parametrize("answer, expected", [
+    ({"action": "navigate"}, "navigate"),
+    ('{"action": "replan_global", "reason": "door closed"}', "replan_global"),
+    ("I think we should replan_local now.", "replan_local"),
+    ("  PLAN ", "plan"),
+])
+def test_valid_answers(answer, expected):
+    assert validate_action(answer, ALLOWED) == expected
+
+
+@pytest.mark.parametrize("answer", [{"action": "done"}, "import os; os.system('rm -rf /')", "", 42, {"act": "plan"}])
+def test_invalid_answers_are_refused(answer):
+    with pytest.raises(ActionError):
+        validate_action(answer, ALLOWED)
+
+
+def _context(event, **status):
+    return build_context({"text": "the bed"}, None, {"event": event, **status}, [], np.zeros((1, 2)),
+                         ALLOWED + (["done"] if event == "arrived" else []), [])
+
+
+def _map_context(event, **status):
+    ctx = _context(event, **status)
+    ctx["M"] = {"available": True, "regions": [], "entrances": []}
+    return ctx
+
+
+@pytest.mark.parametrize("event, status, expected", [
+    ("start", {}, "plan"),
+    ("planned", {}, "navigate"),
+    ("arrived", {}, "done"),
+    ("fear", {"local_replans_segment": 0}, "replan_local"),
+    ("collision", {"local_replans_segment": 2, "global_replans": 0}, "replan_global"),
+    ("no_progress", {"local_replans_segment": 2, "global_replans": 3}, "report_error"),
+    ("replan_local_failed", {"global_replans": 1}, "replan_global"),
+    ("not_found", {}, "report_error"),
+    ("plan_failed", {}, "report_error"),
+    ("step_limit", {}, "report_error"),
+])
+def test_the_rules_escalate_as_the_paper_does(event, status, expected):
+    assert RulesBackend().decide(_map_context(event, **status)).action == expected
+
+
+def test_context_has_the_papers_eight_fields_and_is_json():
+    ctx = _map_context("planned")
+    assert list(ctx) == ["B", "I", "M", "P", "T", "S", "O", "A"]
+    json.dumps(ctx)
+
+
+class _Chat(BaseHTTPRequestHandler):
+    answers: list = []
+    requests: list = []
+
+    def do_POST(self):  # noqa: N802 (http.server's name)
+        body = json.loads(self.rfile.read(int(self.headers["Content-Length"])))
+        type(self).requests.append((self.path, body))
+        answer = type(self).answers.pop(0) if type(self).answers else "garbage"
+        payload = json.dumps({"choices": [{"message": {"role": "assistant", "content": answer}}]}).encode()
+        self.send_response(200)
+        self.send_header("Content-Type", "application/json")
+        self.send_header("Content-Length", str(len(payload)))
+        self.end_headers()
+        self.wfile.write(payload)
+
+    def log_message(self, *args):
+        pass
+
+
+@pytest.fixture
+def chat_server():
+    server = ThreadingHTTPServer(("127.0.0.1", 0), _Chat)
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    _Chat.requests.clear()
+    yield server, f"http://127.0.0.1:{server.server_address[1]}"
+    server.shutdown()
+    server.server_close()
+
+
+def test_openai_backend_takes_a_valid_answer(chat_server):
+    _, url = chat_server
+    _Chat.answers = ['{"action": "replan_global", "reason": "the door looks closed"}']
+    d = OpenAIBackend(url).decide(_map_context("fear", local_replans_segment=0))
+    assert d.action == "replan_global" and not d.fallback
+    path, body = _Chat.requests[0]
+    assert path == "/v1/chat/completions"
+    assert json.loads(body["messages"][1]["content"])["S"]["event"] == "fear"
+
+
+def test_openai_backend_garbage_is_retried_then_the_rules_decide(chat_server):
+    _, url = chat_server
+    _Chat.answers = ["the robot should dance", '{"action": "rm -rf"}']
+    d = OpenAIBackend(url, retries=1).decide(_map_context("fear", local_replans_segment=0))
+    assert d.fallback and d.action == "replan_local" and len(d.errors) == 2
+    assert len(_Chat.requests) == 2
+
+
+def test_openai_backend_dead_server_falls_back_quickly():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]  # closed when the block ends: nothing listens there
+    d = OpenAIBackend(f"http://127.0.0.1:{port}", timeout=2.0, retries=1).decide(_map_context("planned"))
+    assert d.fallback and d.action == "navigate"
+    assert d.seconds < 5.0
+
+
+def test_backend_errors_say_what_to_do():
+    with pytest.raises(BackendError, match="http://"):
+        OpenAIBackend("localhost:8000")
+    with pytest.raises(BackendError, match="URL"):
+        make_backend("openai")
+    with pytest.raises(BackendError, match="rules, openai, llamacpp"):
+        make_backend("gpt")
