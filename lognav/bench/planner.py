@@ -1,12 +1,20 @@
 """``lognav bench planner``: the learned local planner beside A* on the same depth frames.
 
-Problems on EVAL houses: a robot pose on the true navigable grid, a goal 1-4 m ahead within
-+-40 deg that a path of at most 1.6 x the straight line reaches on the true grid (a local
-problem: what the executor hands the planner). Both planners get the same depth image at the
+Problems on EVAL houses: a robot pose on the true navigable grid with ``start_clearance`` of free
+space around its centre (every obstacle is then at least the camera's 0.5 m minimum depth away:
+one frame cannot show what is nearer, and the executor's live map, not the frame, covers that),
+a goal 1-4 m ahead within +-40 deg that a path of at most 1.6 x the straight line reaches on the
+true grid (a local problem: what the executor hands the planner). Both planners get the same depth image at the
 learned planner's resolution and the same goal in the robot frame. Scored against ground truth:
 
 * ``collision_free``: every point of the dense path (checked every 2 cm) is navigable for the
-  robot's footprint (:class:`~lognav.scenes.navigability.NavGrid`);
+  robot's footprint (:class:`~lognav.scenes.navigability.NavGrid`); the path reaches into space
+  the frame does not show (behind furniture, round corners), where neither planner can know;
+* ``collision_free_1m``: the same over the path's first metre, what the executor drives (four
+  control steps of 0.25 m) before it has replanned on four newer frames;
+* ``accepted`` / ``collision_free_accepted``: the share of paths whose fear is at most 0.5 (the
+  executor's threshold: above it, it replans) and how many of those are collision-free (A* has no
+  fear: it accepts every path it finds);
 * ``reached``: the path ends within ``reach_tolerance`` of the goal (iPlanner's 0.25 m);
 * ``ms_per_call``: median wall time of one call on one thread (depth in, dense path out).
 """
@@ -31,12 +39,20 @@ from ..sim.camera import Camera, CameraConfig, camera_pose
 
 
 def local_problems(scene, grid: NavGrid, n: int, rng, goal_range=(1.0, 4.0), bearing_deg: float = 40.0,
-                   detour: float = 1.6) -> list[tuple]:
-    """``n`` (pose (x, y, yaw), goal (2,) robot frame) pairs: see the module docstring."""
+                   detour: float = 1.6, start_clearance: float = 0.32) -> list[tuple]:
+    """``n`` (pose (x, y, yaw), goal (2,) robot frame) pairs: see the module docstring.
+
+    ``start_clearance`` [m]: distance from the start to the nearest cell the robot's centre cannot
+    occupy (the robot radius 0.18 m on top makes 0.5 m to the nearest surface)."""
+    from scipy import ndimage
+
+    clearance = ndimage.distance_transform_edt(grid.traversable) * grid.resolution
     out, tries = [], 0
     while len(out) < n and tries < 50 * n:
         tries += 1
         xy = grid.sample_positions(1, rng)[0]
+        if clearance[grid.to_cell(xy)] < start_clearance:
+            continue
         yaw = float(rng.uniform(-np.pi, np.pi))
         dist, bearing = rng.uniform(*goal_range), np.deg2rad(rng.uniform(-bearing_deg, bearing_deg))
         goal = np.array([dist * np.cos(bearing), dist * np.sin(bearing)])
@@ -49,14 +65,21 @@ def local_problems(scene, grid: NavGrid, n: int, rng, goal_range=(1.0, 4.0), bea
     return out
 
 
-def path_collision_free(grid: NavGrid, path_world: np.ndarray, start_xy, step: float = 0.02) -> bool:
-    """Whether the polyline start -> path stays on the navigable grid (checked every ``step`` [m])."""
+def path_collision_free(grid: NavGrid, path_world: np.ndarray, start_xy, step: float = 0.02,
+                        horizon: float = np.inf) -> bool:
+    """Whether the polyline start -> path stays on the navigable grid (checked every ``step`` [m])
+    over its first ``horizon`` metres."""
     pts = np.vstack([np.asarray(start_xy, float)[:2], path_world])
+    travelled = 0.0
     for a, b in zip(pts[:-1], pts[1:]):
-        n = max(1, int(np.ceil(np.linalg.norm(b - a) / step)))
+        seg = float(np.linalg.norm(b - a))
+        n = max(1, int(np.ceil(seg / step)))
         for t in np.linspace(0, 1, n + 1)[1:]:
+            if travelled + t * seg > horizon:
+                return True
             if not grid.is_traversable(a + (b - a) * t):
                 return False
+        travelled += seg
     return True
 
 
@@ -83,6 +106,7 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_per_house: i
                     plan = planner.plan(depth, goal)
                     path_world = robot_to_world(plan.path, pose[:2], pose[2])
                     rec[name] = {"collision_free": path_collision_free(grid, path_world, pose[:2]),
+                                 "collision_free_1m": path_collision_free(grid, path_world, pose[:2], horizon=1.0),
                                  "reached": bool(np.linalg.norm(plan.path[-1] - goal) <= reach_tolerance),
                                  "fear": round(plan.fear, 3), "ms": plan.seconds * 1e3,
                                  "length_m": float(np.linalg.norm(np.diff(np.vstack([[0, 0], plan.path]), axis=0), axis=1).sum())}
@@ -95,6 +119,11 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_per_house: i
         figures[f"{name}_collision_free"] = float(np.mean([r["collision_free"] for r in rs]))
         figures[f"{name}_reached"] = float(np.mean([r["reached"] for r in rs]))
         figures[f"{name}_success"] = float(np.mean([r["collision_free"] and r["reached"] for r in rs]))
+        figures[f"{name}_collision_free_1m"] = float(np.mean([r["collision_free_1m"] for r in rs]))
+        accepted = [r for r in rs if r["fear"] <= 0.5]
+        figures[f"{name}_accepted"] = len(accepted) / max(len(rs), 1)
+        figures[f"{name}_collision_free_accepted"] = (float(np.mean([r["collision_free"] for r in accepted]))
+                                                     if accepted else float("nan"))
         figures[f"{name}_ms_per_call"] = float(np.median([r["ms"] for r in rs]))
     collided = [r["learned"]["fear"] for r in records if not r["learned"]["collision_free"]]
     clean = [r["learned"]["fear"] for r in records if r["learned"]["collision_free"]]

@@ -1,0 +1,120 @@
+"""``lognav bench changes``: navigation after the house changed, with and without folding changes back.
+
+Per EVAL house, the map is built in the house as it was; then, for each kind of change
+(:data:`lognav.scenes.changes.CHANGE_KINDS`: a box in a corridor, a box in a doorway, a box in a
+room, a closed door) and a few start/goal pairs, the change is put on the true shortest path
+between them and the robot is sent to the goal point (a 3D point goal, so the query plays no
+part). Ground truth says whether a route still exists (the changed house's navigable grid).
+
+* where a route exists: the share of tasks that arrive (stop within 1.0 m geodesic of the goal);
+* where none does: the share that end in an error report within the step limit (never a loop);
+* beyond the paper: the same task again. Without folding changes back the robot repeats the
+  first try exactly (the paper's behaviour: its map does not change); with folding
+  (``AgentConfig.fold_changes``) it starts from what it saw, and its global replans and path
+  length on the second try are reported beside the first's.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from ..agent.loop import AgentConfig, Instruction, NavigationAgent
+from ..encoders import load_encoder
+from ..explore.config import ExplorationConfig
+from ..memory.topology import TopoGraph
+from ..pipeline import map_scene
+from ..planning.local_planner import LocalPlanner
+from ..provenance import provenance, write_json
+from ..scenes.changes import CHANGE_KINDS, block_route
+from ..scenes.navigability import NavGrid
+from ..scenes.procedural import generate_house
+from ..seeds import DEFAULT_EVAL_HOUSES
+from ..sim.camera import CameraConfig
+from ..sim.env import Env
+from ..sim.robot import Pose2D
+
+
+def _pairs(grid: NavGrid, n: int, rng, min_distance: float = 5.0) -> list:
+    out, tries = [], 0
+    while len(out) < n and tries < 100 * n:
+        tries += 1
+        a, b = grid.sample_positions(2, rng)
+        d = grid.geodesic_distance(a, b)
+        if np.isfinite(d) and d >= min_distance:
+            out.append((a, b))
+    return out
+
+
+def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES[:5], tasks_per_kind: int = 3, seed: int = 0,
+        progress: bool = True) -> dict:
+    """Run the scene-change tasks and write ``changes.json``."""
+    t_start = time.perf_counter()
+    encoder = load_encoder()
+    planner = LocalPlanner.load()
+    records = []
+    for house in tqdm(seeds, desc="scene changes", disable=not progress):
+        scene = generate_house(int(house))
+        mapped = map_scene(scene, ExplorationConfig(width=320, height=240), encoder=encoder, seed=0, progress=False)
+        graph = TopoGraph.from_dict(mapped.bundle.graph)
+        grid = NavGrid(scene)
+        rng = np.random.default_rng([seed, int(house)])
+        for kind in CHANGE_KINDS:
+            done = 0
+            for a, b in _pairs(grid, 6 * tasks_per_kind, rng):
+                if done >= tasks_per_kind:
+                    break
+                change = block_route(scene, grid, grid.shortest_path(a, b), kind, rng)
+                if change is None:
+                    continue
+                changed, what = change
+                cgrid = NavGrid(changed)
+                if not (cgrid.is_traversable(a) and cgrid.is_traversable(b)):
+                    continue
+                done += 1
+                route = bool(np.isfinite(cgrid.geodesic_distance(a, b)))
+                env = Env(changed, CameraConfig(width=160, height=120), grid=cgrid)
+                agent = NavigationAgent(env, graph, mapped.bundle.occupancy, planner=planner,
+                                        config=AgentConfig(fold_changes=True))
+                start = Pose2D(float(a[0]), float(a[1]), float(rng.uniform(-np.pi, np.pi)))
+                tries = []
+                for _ in range(2):
+                    r = agent.run(Instruction(p_end=(float(b[0]), float(b[1]), 0.3)), start)
+                    stop = env.true_path[-1]
+                    dist = cgrid.geodesic_distance(stop, b) if cgrid.is_traversable(stop) else np.inf
+                    length = float(np.linalg.norm(np.diff(env.true_path, axis=0), axis=1).sum())
+                    tries.append({"outcome": r.outcome, "failure": r.failure, "arrived": bool(dist <= 1.0),
+                                  "global_replans": r.execution["global_replans"], "local_replans": r.execution["local_replans"],
+                                  "steps": r.execution["steps"], "path_length_m": round(length, 2),
+                                  "collisions": env.collisions})
+                records.append({"house": int(house), "kind": kind, "change": what, "route_exists": route,
+                                "start": np.round(a, 2).tolist(), "goal": np.round(b, 2).tolist(),
+                                "first": tries[0], "second_folded": tries[1]})
+    figures = {"n_tasks": len(records)}
+    for kind in CHANGE_KINDS + ("all",):
+        rs = [r for r in records if kind == "all" or r["kind"] == kind]
+        ok = [r for r in rs if r["route_exists"]]
+        blocked = [r for r in rs if not r["route_exists"]]
+        figures[f"{kind}_n_route"] = len(ok)
+        figures[f"{kind}_n_no_route"] = len(blocked)
+        if ok:
+            figures[f"{kind}_arrived"] = float(np.mean([r["first"]["arrived"] for r in ok]))
+        if blocked:
+            figures[f"{kind}_error_reported"] = float(np.mean([r["first"]["outcome"] == "error"
+                                                                and r["first"]["steps"] <= AgentConfig().max_control_steps
+                                                                for r in blocked]))
+    ok = [r for r in records if r["route_exists"] and r["first"]["global_replans"] > 0]
+    if ok:
+        figures["replanned_first_global_replans_mean"] = float(np.mean([r["first"]["global_replans"] for r in ok]))
+        figures["replanned_second_folded_global_replans_mean"] = float(np.mean([r["second_folded"]["global_replans"] for r in ok]))
+        figures["replanned_first_path_m_mean"] = float(np.mean([r["first"]["path_length_m"] for r in ok]))
+        figures["replanned_second_folded_path_m_mean"] = float(np.mean([r["second_folded"]["path_length_m"] for r in ok]))
+        figures["replanned_second_folded_arrived"] = float(np.mean([r["second_folded"]["arrived"] for r in ok]))
+    figures = {k: (round(v, 4) if isinstance(v, float) else v) for k, v in figures.items()}
+    write_json(Path(out_dir) / "changes.json", {**figures, "records": records, "provenance": provenance(
+        config={"tasks_per_kind": tasks_per_kind, "kinds": list(CHANGE_KINDS), "planner": planner.metadata},
+        seeds={"houses": [int(s) for s in seeds], "tasks": seed}, durations={"total": round(time.perf_counter() - t_start, 1)})})
+    return figures
