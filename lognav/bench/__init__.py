@@ -126,6 +126,7 @@ BENCHMARKS: dict[str, BenchmarkSpec] = {spec.name: spec for spec in (
         quick={"seeds": (10000,), "n_per_house": 8},
         # 500 problems: 0.02 is ten problems either way
         headline=(Figure("learned_collision_free", 0.02), Figure("learned_reached", 0.02),
+                  Figure("learned_collision_free_accepted", 0.02),
                   Figure("astar_collision_free", 0.02), Figure("astar_reached", 0.02),
                   Figure("learned_ms_per_call", timing=True), Figure("astar_ms_per_call", timing=True))),
     BenchmarkSpec(
@@ -133,6 +134,11 @@ BENCHMARKS: dict[str, BenchmarkSpec] = {spec.name: spec for spec in (
         "time per control step of the navigation loop on one core (render, map update, planner, executor)",
         quick={"n_episodes": 1},
         headline=(Figure("executor_step_ms", timing=True), Figure("learned_planner_ms", timing=True))),
+    BenchmarkSpec(
+        "changes", "lognav.bench.changes",
+        "navigation after boxes were placed and doors closed post-mapping; changes folded back or not",
+        quick={"seeds": (10000,), "tasks_per_kind": 1},
+        headline=(Figure("all_arrived", 0.1), Figure("all_error_reported", 0.1))),
     BenchmarkSpec(
         "navigation", "lognav.bench.navigation",
         "SR and SPL per task on the EVAL and ProcTHOR houses: LOG-Nav, oracle goal, grid local planner",
