@@ -26,7 +26,7 @@ from tqdm.auto import tqdm
 
 from ..encoders import load_encoder
 from ..eval.runner import RunnerConfig, read_records, run_house, summarize
-from ..io.cache import cache_dir as cache_folder
+from ..io.cache import cache_root
 from ..planning.local_planner import LocalPlanner
 from ..provenance import provenance, write_json
 from ..scenes.procedural import generate_house
@@ -72,7 +72,7 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
         cfg = replace(VARIANTS[variant], episodes_per_task=episodes_per_task)
         key = hashlib.sha256(json.dumps({"config": asdict(cfg), "weights": planner.metadata.get("weights_sha256"),
                                          "code": _navigation_digest()}, sort_keys=True, default=str).encode()).hexdigest()[:16]
-        folder = cache_folder("navigation", cache_dir) / f"{variant}-{key}"
+        folder = cache_root(cache_dir) / "navigation" / f"{variant}-{key}"
         t0 = time.perf_counter()
         records = []
         for name, load in tqdm(houses, desc=f"navigation ({variant})", disable=not progress):

@@ -1,0 +1,109 @@
+"""Local planners: frames, the dense path, the shipped network, its training, the A* baseline."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import torch
+
+from lognav.planning.classical import ClassicalPlanner
+from lognav.planning.local_planner import (
+    LocalPlanner,
+    LocalPlannerConfig,
+    PlannerWeightsError,
+    clamp_goal,
+    densify,
+    path_samples,
+    robot_to_world,
+    world_to_robot,
+)
+from lognav.planning.train_local import LocalTrainConfig, imperative_loss, train_local_planner
+from lognav.sim.camera import Camera, CameraConfig, camera_pose
+from tests.conftest import box_room_scene
+
+
+def test_frames_round_trip_and_forward_is_the_heading():
+    pose, yaw = np.array([2.0, 1.0]), np.pi / 2
+    assert np.allclose(robot_to_world([[1.0, 0.0]], pose, yaw), [[2.0, 2.0]])
+    assert np.allclose(robot_to_world([[0.0, 1.0]], pose, yaw), [[1.0, 1.0]])  # left of a robot facing +y is -x
+    pts = np.random.default_rng(0).normal(size=(5, 2))
+    assert np.allclose(world_to_robot(robot_to_world(pts, pose, yaw), pose, yaw), pts)
+
+
+def test_dense_path_spacing_and_ends():
+    path = densify([[1.0, 0.0], [1.0, 1.0]], 0.1)
+    assert np.allclose(path[-1], [1.0, 1.0])
+    steps = np.linalg.norm(np.diff(np.vstack([[0, 0], path]), axis=0), axis=1)
+    assert np.all(steps <= 0.1 + 1e-9) and len(path) == 20
+    assert np.allclose(clamp_goal([8.0, 6.0], 4.0), [3.2, 2.4])
+
+
+def test_path_samples_follow_the_polyline():
+    kp = torch.tensor([[[1.0, 0.0], [1.0, 1.0]]])
+    s = path_samples(kp, per_segment=4)[0].numpy()
+    assert np.allclose(s[:4], [[0.25, 0], [0.5, 0], [0.75, 0], [1, 0]])
+    assert np.allclose(s[-1], [1.0, 1.0])
+
+
+def test_shipped_weights_plan_fast_and_fear_a_wall():
+    planner = LocalPlanner.load()
+    scene = box_room_scene(width=6.0, depth=4.0)
+    cam = Camera(scene, CameraConfig(width=160, height=120))
+    # facing a wall 1.2 m ahead with the goal behind it; then across an open room
+    wall = planner.plan(cam.render(camera_pose(4.8, 2.0, 0.0)).depth, [3.0, 0.0])
+    open_room = planner.plan(cam.render(camera_pose(1.0, 2.0, 0.0)).depth, [3.0, 0.0])
+    assert wall.fear > 0.5 > open_room.fear
+    assert np.linalg.norm(open_room.path[-1] - [3.0, 0.0]) < 0.25
+    assert open_room.keypoints.shape == (planner.config.n_keypoints, 2)
+
+
+def test_missing_or_foreign_weights_say_what_to_do(tmp_path):
+    with pytest.raises(PlannerWeightsError, match="lognav train planner"):
+        LocalPlanner.load(tmp_path / "nope.pt")
+    torch.save({"config": {"depth_height": 60}, "state_dict": {}}, tmp_path / "bad.pt")
+    with pytest.raises(PlannerWeightsError, match="retrain"):
+        LocalPlanner.load(tmp_path / "bad.pt")
+
+
+def test_imperative_loss_prefers_a_path_round_the_obstacle():
+    cfg = LocalTrainConfig()
+    # robot-frame patch: free everywhere (sd 1 m) except a 0.6 m block straight ahead at x 1.2..1.8
+    x0, x1, y0, y1 = cfg.patch_extent
+    xs = np.arange(x0 + cfg.patch_resolution / 2, x1, cfg.patch_resolution)
+    ys = np.arange(y0 + cfg.patch_resolution / 2, y1, cfg.patch_resolution)
+    px, py = np.meshgrid(xs, ys)
+    inside = (px > 1.2) & (px < 1.8) & (np.abs(py) < 0.3)
+    sd = torch.tensor(np.where(inside, -0.2, 1.0), dtype=torch.float32)[None]
+    goal = torch.tensor([[3.0, 0.0]])
+    straight = torch.tensor([[[0.6, 0.0], [1.2, 0.0], [1.8, 0.0], [2.4, 0.0], [3.0, 0.0]]])
+    around = torch.tensor([[[0.6, 0.3], [1.2, 0.8], [1.8, 0.8], [2.4, 0.3], [3.0, 0.0]]])
+    fear = torch.zeros(1)
+    l_straight, t_straight = imperative_loss(straight, fear, goal, sd, cfg)
+    l_around, t_around = imperative_loss(around, fear, goal, sd, cfg)
+    assert t_straight["collision_share"] == 1.0 and t_around["collision_share"] == 0.0
+    assert l_around < l_straight
+
+
+def test_training_is_seeded_and_reproduces_the_weights():
+    cfg = replace(LocalTrainConfig(), train_houses=1, tune_houses=1, samples_per_house=12, survey_places=4, epochs=2,
+                  batch_size=8)
+    small = replace(LocalPlannerConfig(), channels=(4, 4, 4, 4))
+    a = train_local_planner(cfg, small, weights_path=None, log_path=None, progress=False)
+    b = train_local_planner(cfg, small, weights_path=None, log_path=None, progress=False)
+    assert a["weights_sha256"] == b["weights_sha256"]
+    assert a["n_train"] == 12 and len(a["history"]) == 2
+
+
+def test_astar_goes_round_a_box_it_sees():
+    from lognav.scenes.model import SceneObject
+
+    box = SceneObject(1, "cabinet", "r", np.array([3.0, 2.0, 0.0]), 0.0, np.array([0.6, 1.0, 0.9]))
+    scene = box_room_scene(width=6.0, depth=4.0, objects=[box])
+    cam = Camera(scene, CameraConfig(width=160, height=120))
+    planner = ClassicalPlanner(cam.config.intrinsics)
+    plan = planner.plan(cam.render(camera_pose(1.0, 2.0, 0.0)).depth, [4.0, 0.0])
+    world = robot_to_world(plan.path, (1.0, 2.0), 0.0)
+    assert np.linalg.norm(plan.path[-1] - [4.0, 0.0]) < 0.25
+    # it steps aside of the face it sees (the box's back is occluded, unknown to one frame)
+    at_face = np.abs(world[:, 0] - 2.7) < 0.18
+    assert at_face.any() and np.all(np.abs(world[at_face, 1] - 2.0) > 0.5 + 0.15)
