@@ -17,7 +17,11 @@ from lognav.planning.local_planner import (
     robot_to_world,
     world_to_robot,
 )
-from lognav.planning.train_local import LocalTrainConfig, imperative_loss, train_local_planner
+from lognav.planning.train_local import (
+    LocalTrainConfig,
+    imperative_loss,
+    train_local_planner,
+)
 from lognav.sim.camera import Camera, CameraConfig, camera_pose
 from tests.conftest import box_room_scene
 

@@ -140,6 +140,12 @@ BENCHMARKS: dict[str, BenchmarkSpec] = {spec.name: spec for spec in (
         quick={"seeds": (10000,), "tasks_per_kind": 1},
         headline=(Figure("all_arrived", 0.1), Figure("all_error_reported", 0.1))),
     BenchmarkSpec(
+        "deployment", "lognav.bench.deployment",
+        "the agent on the Husky in pybullet, boxes placed after mapping: learned planner vs point navigation",
+        quick={"seeds": (10000,), "tasks_per_house": 1},
+        headline=(Figure("learned_success", 0.1), Figure("point_success", 0.1),
+                  Figure("learned_sim_time_s_mean", timing=True))),
+    BenchmarkSpec(
         "navigation", "lognav.bench.navigation",
         "SR and SPL per task on the EVAL and ProcTHOR houses: LOG-Nav, oracle goal, grid local planner",
         quick={"seeds": (10000,), "n_procthor": 0, "episodes_per_task": 2, "variants": ("lognav",)},

@@ -67,8 +67,9 @@ class ExecutorConfig:
     local_replan_steps: int = 12
     """Steps the grid planner drives after a local replan before the learned planner takes over again."""
     planner: str = "learned"
-    """``"learned"`` (the iPlanner-style network) or ``"grid"`` (the live-map grid planner only:
-    the classical ablation)."""
+    """``"learned"`` (the iPlanner-style network), ``"grid"`` (the live-map grid planner only: the
+    classical ablation) or ``"point"`` (point navigation: drive straight at the waypoint, turning
+    aside from obstacles seen on the live map: the paper's local-planning ablation)."""
 
 
 @dataclass
@@ -214,6 +215,20 @@ class Executor:
         cells = np.asarray(mcp.traceback(tuple(int(v) for v in end)))
         return frame.to_world(smooth_path(cells, mask))[1:]
 
+    def _point_step(self, target) -> np.ndarray | None:
+        """Point navigation: the first of the waypoint's direction and ever larger turns aside
+        (20 deg steps up to 90 deg) whose next two steps are clear on the live map."""
+        here = self.pose.xy
+        heading = float(np.arctan2(target[1] - here[1], target[0] - here[0]))
+        reach = min(self.config.step_m, float(np.linalg.norm(target - here)))
+        for offset in (0, 20, -20, 40, -40, 60, -60, 90, -90):
+            a = heading + np.deg2rad(offset)
+            d = np.array([np.cos(a), np.sin(a)])
+            probe = here + d[None] * np.linspace(0.05, 2 * self.config.step_m, 8)[:, None]
+            if not self._unsafe(probe):
+                return (here + d * reach)[None]
+        return None
+
     def _unsafe(self, path_world: np.ndarray) -> bool:
         occ = self.occupancy
         cells = occ.frame.to_cells(path_world)
@@ -285,7 +300,13 @@ class Executor:
             self.occupancy.integrate(obs.depth, obs.intrinsics, obs.world_T_cam)
             goal_robot = world_to_robot(target, self.pose.xy, self.pose.yaw)[0]
             use_grid = cfg.planner == "grid" or self._grid_steps_left > 0
-            if use_grid:
+            if cfg.planner == "point" and not use_grid:
+                path_world = self._point_step(target)
+                self.log.planner_calls["point"] = self.log.planner_calls.get("point", 0) + 1
+                if path_world is None:
+                    self.log.step_seconds.append(time.perf_counter() - t0)
+                    return self._trouble("fear", "every direction towards the waypoint is blocked on the live map")
+            elif use_grid:
                 self._grid_steps_left = max(0, self._grid_steps_left - 1)
                 path_world = self._grid_path(target)
                 self.log.planner_calls["grid"] = self.log.planner_calls.get("grid", 0) + 1

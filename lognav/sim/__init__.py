@@ -13,7 +13,18 @@ Usage::
 
 from ..scenes.navigability import NavGrid
 from .camera import Camera, CameraConfig, Observation, backproject, camera_pose
-from .env import Action, Env, Look, MoveTo, Policy, Rotate, SetHeading, StepResult, Stop, run_policy
+from .env import (
+           Action,
+           Env,
+           Look,
+           MoveTo,
+           Policy,
+           Rotate,
+           SetHeading,
+           StepResult,
+           Stop,
+           run_policy,
+)
 from .robot import Pose2D, Robot
 from .views import goal_view_pose
 
