@@ -36,30 +36,71 @@ _COMMIT_AT_START = git_commit()
 """The commit when this process loaded lognav: the code a long run actually ran."""
 
 
-_CORE_EXCLUDED = ("bench", "viz", "cli.py", "paper.py", "agent", "eval")
-_NAVIGATION_MODULES = ("planning",)
-"""Subpackages above the scene memory: only their ``grid.py`` (frontier planning) shapes a recording."""
+MAPPING_ROOTS = ("pipeline.py", "encoders/crops.py", "encoders/__init__.py")
+"""Where recordings, maps and crops are made; :func:`code_digest` follows their imports."""
+
+
+def _module_file(parts: list[str]) -> Path | None:
+    """The file of module ``lognav.<parts>`` (a module or a package's ``__init__``), if it exists."""
+    base = REPO_ROOT.joinpath("lognav", *parts)
+    for cand in (base.with_suffix(".py"), base / "__init__.py"):
+        if cand.is_file():
+            return cand
+    return None
+
+
+def imported_files(roots=MAPPING_ROOTS) -> list[Path]:
+    """Every lognav source file the ``roots`` reach through their imports (module-level and
+    function-local alike, read statically), the packages' ``__init__`` files included."""
+    import ast
+
+    todo = [REPO_ROOT / "lognav" / r for r in roots]
+    seen: set[Path] = set()
+    while todo:
+        path = todo.pop()
+        if path in seen or not path.is_file():
+            continue
+        seen.add(path)
+        pkg = list(path.relative_to(REPO_ROOT / "lognav").parts[:-1])
+        for k in range(len(pkg) + 1):  # importing a module runs its packages' __init__
+            init = _module_file(pkg[:k])
+            if init is not None and init.name == "__init__.py":
+                todo.append(init)
+        for node in ast.walk(ast.parse(path.read_text())):
+            targets = []
+            if isinstance(node, ast.ImportFrom):
+                if node.level:
+                    base = pkg[: len(pkg) - node.level + 1]
+                    mod = base + (node.module.split(".") if node.module else [])
+                elif (node.module or "").startswith("lognav"):
+                    mod = node.module.split(".")[1:]
+                else:
+                    continue
+                targets.append(mod)
+                targets += [mod + [a.name] for a in node.names]  # `from .x import submodule`
+            elif isinstance(node, ast.Import):
+                targets += [a.name.split(".")[1:] for a in node.names if a.name.startswith("lognav.")]
+            for t in targets:
+                f = _module_file(t)
+                if f is not None:
+                    todo.append(f)
+    return sorted(seen)
 
 
 @functools.lru_cache(maxsize=None)
 def code_digest() -> str:
     """sha256 of the source that makes recordings, maps and crops.
 
-    That is the library without the layers above the scene memory (``agent/``, ``eval/``, the
-    navigation modules of ``planning/`` (its ``grid.py`` plans exploration and stays in),
-    ``bench/``, ``viz/``, the CLI and ``paper.py``). Cached recordings and maps put it in their
-    keys, so a change to the code that produced them rebuilds them instead of silently reusing
-    what older code made, while work on navigation reuses them.
+    That is every file :data:`MAPPING_ROOTS` reach through their imports
+    (:func:`imported_files`): exploration, mapping, the encoders, the scenes and the simulator they
+    use, and nothing above them (navigation, the agent, evaluation, benchmarks, views). Cached
+    recordings and maps put it in their keys, so a change to the code that produced them rebuilds
+    them instead of silently reusing what older code made, while work elsewhere reuses them.
     """
     h = hashlib.sha256()
     root = REPO_ROOT / "lognav"
-    for path in sorted(root.rglob("*.py")):
-        rel = path.relative_to(root)
-        if rel.parts[0] in _CORE_EXCLUDED or "__pycache__" in rel.parts:
-            continue
-        if rel.parts[0] in _NAVIGATION_MODULES and rel.name != "grid.py":
-            continue
-        h.update(rel.as_posix().encode())
+    for path in imported_files():
+        h.update(path.relative_to(root).as_posix().encode())
         h.update(path.read_bytes())
     return h.hexdigest()
 

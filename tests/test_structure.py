@@ -76,3 +76,14 @@ def test_the_core_never_imports_viz_and_memory_never_explores():
     assert "explore" not in nx.descendants(graph, "memory"), "memory must not depend on exploration"
     assert not set(graph.successors("io")) - {"errors"}, "io is the bottom layer"
 
+
+
+def test_map_cache_keys_follow_what_mapping_imports():
+    from lognav.provenance import REPO_ROOT, imported_files
+
+    files = {p.relative_to(REPO_ROOT / "lognav").as_posix() for p in imported_files()}
+    for needed in ("explore/frontier.py", "memory/mapping.py", "planning/grid.py", "sim/camera.py", "encoders/image_tower.py"):
+        assert needed in files
+    for above in ("agent/loop.py", "planning/executor.py", "planning/local_planner.py", "sim/physics.py", "eval/runner.py",
+                  "bench/query.py", "viz/topdown.py", "scenes/changes.py"):
+        assert above not in files

@@ -13,14 +13,6 @@ Usage::
     local = LocalPlanner.load().plan(depth, goal_robot)        # keypoints, dense path, fear
 """
 
-from .global_plan import (
-           GlobalPlan,
-           GlobalPlanConfig,
-           PlanError,
-           approach_point,
-           plan_global,
-           reachable_mask,
-)
 from .grid import (
            FOOTPRINT_SLACK_CELLS,
            disk,
@@ -35,3 +27,15 @@ from .grid import (
 __all__ = ["GlobalPlan", "GlobalPlanConfig", "PlanError", "approach_point", "plan_global", "reachable_mask",
            "FOOTPRINT_SLACK_CELLS", "disk", "frontier_mask", "line_clear", "planning_mask", "smooth_path", "spread",
            "stamp"]
+
+_GLOBAL_PLAN_NAMES = ("GlobalPlan", "GlobalPlanConfig", "PlanError", "approach_point", "plan_global", "reachable_mask")
+
+
+def __getattr__(name):
+    # the global planner loads on first use: exploration imports this package for its grid tools,
+    # and the map cache keys follow exploration's imports (lognav.provenance.code_digest)
+    if name in _GLOBAL_PLAN_NAMES:
+        import importlib
+
+        return getattr(importlib.import_module(".global_plan", __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
