@@ -33,7 +33,7 @@ KERNEL = "lognav"
 QUICK_PARAMETERS = {
     "00_scenes": {"width": 160, "height": 120},
     "01_scene_representation": {"n_rooms": 4, "width": 160, "height": 120, "field_steps": 40},
-    "02_navigation_episode": {"n_rooms": 4, "width": 160, "height": 120, "field_steps": 40, "replay": False},
+    "02_navigation_episode": {"n_rooms": 4, "width": 160, "height": 120, "field_steps": 40, "replay": False, "goal": "bed"},
 }
 """Small parameters per notebook for ``--quick`` runs and the tests (tests/test_notebooks.py)."""
 
