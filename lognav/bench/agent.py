@@ -1,0 +1,123 @@
+"""``lognav bench agent``: on logged decision points, how often each backend picks the rules' action.
+
+Decision points come from real tasks: the rules agent runs tasks in EVAL houses changed after
+mapping (closed doors and boxes on the route, :mod:`lognav.scenes.changes`, so that trouble and
+replanning occur), every context is logged, and each backend is then asked for each logged
+context. Figures per backend: agreement with the rules (overall and per status event), the share
+of answers that were invalid and fell back to the rules, and the median latency. Beside them,
+chance: a uniform pick among the actions allowed at each point (seeded).
+
+Backends tried: ``rules`` (the reference, agreement 1 by construction), ``openai`` when
+``LOGNAV_LLM_URL`` names a running OpenAI-compatible server, ``llamacpp`` when ``LOGNAV_GGUF``
+names a GGUF file and llama-cpp-python is installed. The ones not available are listed as such.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from ..agent.backends import BackendError, LlamaCppBackend, OpenAIBackend, RulesBackend
+from ..agent.loop import Instruction, NavigationAgent
+from ..encoders import load_encoder
+from ..explore.config import ExplorationConfig
+from ..io.cache import cache_root
+from ..memory.topology import TopoGraph
+from ..pipeline import map_scene
+from ..planning.local_planner import LocalPlanner
+from ..provenance import provenance, write_json
+from ..scenes.changes import block_route
+from ..scenes.navigability import NavGrid
+from ..scenes.procedural import generate_house
+from ..seeds import DEFAULT_EVAL_HOUSES
+from ..sim.camera import CameraConfig
+from ..sim.env import Env
+from ..sim.robot import Pose2D
+from .changes import _pairs
+
+
+def decision_points(seeds, tasks_per_house: int, seed: int, log_dir: Path) -> list[dict]:
+    """Run rules-agent tasks in changed houses and return every logged decision record."""
+    encoder = load_encoder()
+    planner = LocalPlanner.load()
+    records = []
+    for house in tqdm(seeds, desc="agent bench: decision points"):
+        scene = generate_house(int(house))
+        mapped = map_scene(scene, ExplorationConfig(width=320, height=240), encoder=encoder, seed=0, progress=False)
+        graph = TopoGraph.from_dict(mapped.bundle.graph)
+        grid = NavGrid(scene)
+        rng = np.random.default_rng([seed, int(house)])
+        done = 0
+        for a, b in _pairs(grid, 10 * tasks_per_house, rng):
+            if done >= tasks_per_house:
+                break
+            change = block_route(scene, grid, grid.shortest_path(a, b), ("closed_door", "doorway", "corridor")[done % 3], rng)
+            if change is None:
+                continue
+            changed = change[0]
+            cgrid = NavGrid(changed)
+            if not (cgrid.is_traversable(a) and cgrid.is_traversable(b)):
+                continue
+            done += 1
+            log = log_dir / f"{house}_{done}.jsonl"
+            log.unlink(missing_ok=True)
+            env = Env(changed, CameraConfig(width=160, height=120), grid=cgrid)
+            agent = NavigationAgent(env, graph, mapped.bundle.occupancy, planner=planner, log_path=log)
+            agent.run(Instruction(p_end=(float(b[0]), float(b[1]), 0.3)), Pose2D(float(a[0]), float(a[1]), 0.0))
+            records += [json.loads(line) for line in log.read_text().splitlines()]
+    return records
+
+
+def _backends() -> tuple[dict, dict]:
+    available, missing = {"rules": RulesBackend()}, {}
+    url = os.environ.get("LOGNAV_LLM_URL")
+    if url:
+        available["openai"] = OpenAIBackend(url, timeout=30.0, retries=1)
+    else:
+        missing["openai"] = "LOGNAV_LLM_URL is not set (no OpenAI-compatible server given)"
+    gguf = os.environ.get("LOGNAV_GGUF")
+    if gguf:
+        try:
+            available["llamacpp"] = LlamaCppBackend(gguf)
+        except BackendError as exc:
+            missing["llamacpp"] = str(exc)
+    else:
+        missing["llamacpp"] = "LOGNAV_GGUF is not set (no GGUF model given)"
+    return available, missing
+
+
+def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES[:3], tasks_per_house: int = 3, seed: int = 0,
+        log_dir=None) -> dict:
+    """Collect decision points, ask every available backend, write ``agent.json``."""
+    t_start = time.perf_counter()
+    log_dir = Path(log_dir or cache_root() / "agent_decisions")
+    log_dir.mkdir(parents=True, exist_ok=True)
+    points = decision_points(seeds, tasks_per_house, seed, log_dir)
+    reference = [p["action_taken"] for p in points]
+    events = [p["context"]["S"].get("event") for p in points]
+    rng = np.random.default_rng(seed)
+    chance = [list(p["context"]["O"])[rng.integers(len(p["context"]["O"]))] for p in points]
+    figures = {"n_decision_points": len(points),
+               "chance_agreement": float(np.mean([c == r for c, r in zip(chance, reference)])) if points else float("nan"),
+               "chance_expected": float(np.mean([1.0 / len(p["context"]["O"]) for p in points])) if points else float("nan")}
+    available, missing = _backends()
+    per_event = {}
+    for name, backend in available.items():
+        answers = [backend.decide(p["context"]) for p in tqdm(points, desc=f"agent bench: {name}")]
+        agree = [d.action == r for d, r in zip(answers, reference)]
+        figures[f"{name}_agreement"] = float(np.mean(agree)) if agree else float("nan")
+        figures[f"{name}_fallback_share"] = float(np.mean([d.fallback for d in answers])) if answers else float("nan")
+        figures[f"{name}_latency_ms_median"] = float(np.median([d.seconds for d in answers]) * 1e3) if answers else float("nan")
+        per_event[name] = {e: float(np.mean([a for a, ev in zip(agree, events) if ev == e])) for e in sorted(set(events), key=str)}
+    figures = {k: (round(v, 4) if isinstance(v, float) else v) for k, v in figures.items()}
+    counts = {str(e): events.count(e) for e in sorted(set(events), key=str)}
+    write_json(Path(out_dir) / "agent.json", {**figures, "per_event_agreement": per_event, "events": counts,
+                                              "not_available": missing, "provenance": provenance(
+        config={"tasks_per_house": tasks_per_house, "backends": list(available)},
+        seeds={"houses": [int(s) for s in seeds], "tasks": seed}, durations={"total": round(time.perf_counter() - t_start, 1)})})
+    return figures
