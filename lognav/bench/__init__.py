@@ -133,7 +133,9 @@ BENCHMARKS: dict[str, BenchmarkSpec] = {spec.name: spec for spec in (
         "loop", "lognav.bench.loop",
         "time per control step of the navigation loop on one core (render, map update, planner, executor)",
         quick={"n_episodes": 1},
-        headline=(Figure("executor_step_ms", timing=True), Figure("learned_planner_ms", timing=True))),
+        # the step count is deterministic: the same episodes, the same decisions
+        headline=(Figure("n_steps", 0.0), Figure("executor_step_ms", timing=True),
+                  Figure("learned_planner_ms", timing=True))),
     BenchmarkSpec(
         "changes", "lognav.bench.changes",
         "navigation after boxes were placed and doors closed post-mapping; changes folded back or not",
