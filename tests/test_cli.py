@@ -33,3 +33,21 @@ def test_errors_are_reported_not_raised(tmp_path, capsys):
     assert main(["episodes", str(bad), "objectnav", "1", str(tmp_path / "e.json")]) == 2
     assert "format" in capsys.readouterr().err
     assert main(["bench", "nope"]) == 2
+
+
+def test_query_a_missing_or_corrupt_map_says_so(tmp_path, capsys):
+    from lognav.cli import main
+
+    assert main(["query", str(tmp_path / "none.lognav"), "a bed"]) == 2
+    bad = tmp_path / "bad.lognav"
+    bad.write_bytes(b"not a zip")
+    assert main(["query", str(bad), "a bed"]) == 2
+    err = capsys.readouterr().err
+    assert "none.lognav" in err and "bad.lognav" in err
+
+
+def test_navigate_needs_a_known_scene_and_a_goal(capsys):
+    from lognav.cli import main
+
+    assert main(["navigate", "procedural:abc", "a bed"]) == 2
+    assert "integer seed" in capsys.readouterr().err

@@ -125,3 +125,58 @@ def test_no_route_left_ends_in_an_error_report_within_the_step_limit(ring_memory
     assert result.outcome == "error"
     assert result.failure in ("plan_failed", "stuck")
     assert result.execution["steps"] <= AgentConfig().max_control_steps
+
+
+# -- bad input: each ends in a clear outcome, never a crash, a hang or a loop ---------------------------
+
+class _NothingQuery:
+    """A query that finds nothing (a goal that matches nothing, an image of no known object)."""
+
+    def text(self, goal):
+        from lognav.memory.query import QueryResult
+
+        return QueryResult(False, np.zeros(3), 0.1, np.zeros(1), f"{goal!r}: not found (confidence 0.10 < 0.20)")
+
+    image = point = text
+
+
+def test_a_goal_that_matches_nothing_is_reported_not_found(ring_memory):
+    scene, occ, graph = ring_memory
+    env = Env(scene, CameraConfig(width=160, height=120))
+    agent = NavigationAgent(env, graph, occ, query=_NothingQuery(), executor=ExecutorConfig(planner="grid"))
+    result = agent.run(Instruction(text="a grand piano"), Pose2D(1.0, 1.5, 0.0))
+    assert result.outcome == "error" and result.failure == "not_found"
+    assert "not found" in result.reason and result.execution["steps"] == 0
+
+
+def test_a_goal_outside_the_map_is_unreachable_and_one_in_a_wall_is_snapped(ring_memory):
+    scene, occ, graph = ring_memory
+    env, agent = _agent(scene, occ, graph)
+    outside = agent.run(Instruction(p_end=(30.0, 1.5, 0.4)), Pose2D(1.0, 1.5, 0.0))
+    assert outside.outcome == "error" and outside.failure == "plan_failed" and "unreachable" in outside.reason
+    in_wall = agent.run(Instruction(p_end=(4.0, 0.4, 1.0)), Pose2D(1.0, 1.5, 0.0))  # inside the wall between a and b
+    assert in_wall.outcome == "arrived", in_wall.reason
+    assert np.linalg.norm(env.true_path[-1] - (4.0, 0.4)) < 1.0
+
+
+def test_a_start_inside_an_obstacle_is_refused(ring_memory):
+    from lognav.errors import PoseError
+
+    scene, occ, graph = ring_memory
+    _, agent = _agent(scene, occ, graph)
+    with pytest.raises(PoseError, match="robot start"):
+        agent.run(Instruction(p_end=(7.0, 1.5, 0.4)), Pose2D(4.0, 0.4, 0.0))
+
+
+def test_the_decision_log_holds_every_context_and_answer(ring_memory, tmp_path):
+    import json
+
+    scene, occ, graph = ring_memory
+    env = Env(scene, CameraConfig(width=160, height=120))
+    log = tmp_path / "decisions.jsonl"
+    agent = NavigationAgent(env, graph, occ, executor=ExecutorConfig(planner="grid"), log_path=log)
+    result = agent.run(Instruction(p_end=(7.0, 1.5, 0.4)), Pose2D(1.0, 1.5, 0.0))
+    lines = [json.loads(line) for line in log.read_text().splitlines()]
+    assert len(lines) == result.decisions
+    assert [r["action_taken"] for r in lines] == ["plan", "navigate", "done"]
+    assert set(lines[0]["context"]) == set("BIMPTSOA") and lines[-1]["answer"]["backend"] == "rules"
