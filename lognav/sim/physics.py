@@ -52,6 +52,8 @@ class PhysicsConfig:
     """A move ends this close to its target [m]."""
     heading_tolerance: float = 0.03
     """A turn ends this close to its heading [rad]."""
+    turn_in_place: float = 0.6
+    """A move whose target lies farther than this off the heading turns in place first [rad]."""
     stall_seconds: float = 1.0
     """A move is blocked when it gained less than ``stall_progress`` over this long [s]."""
     stall_progress: float = 0.03
@@ -149,7 +151,9 @@ class PhysicsEnv(Env):
     def _drive_to(self, xy) -> bool:
         cfg = self.physics
         target = np.asarray(xy, float)
-        self._turn_to(float(np.arctan2(*(target - self._pose.xy)[::-1])))
+        bearing = float(np.arctan2(*(target - self._pose.xy)[::-1]))
+        if abs(wrap_angle(bearing - self._pose.yaw)) > cfg.turn_in_place:  # else pure pursuit steers on the way
+            self._turn_to(bearing)
         window = max(2, int(cfg.stall_seconds * cfg.control_hz))
         dists = []
         limit = int(cfg.control_hz * (np.linalg.norm(target - self._pose.xy) / cfg.max_speed * 3 + 3))
