@@ -154,7 +154,8 @@ BENCHMARKS: dict[str, BenchmarkSpec] = {spec.name: spec for spec in (
                   Figure("learned_sim_time_s_mean", timing=True))),
     BenchmarkSpec(
         "navigation", "lognav.bench.navigation",
-        "SR and SPL per task on the EVAL and ProcTHOR houses: LOG-Nav, oracle goal, grid local planner",
+        "SR and SPL per task on the EVAL and ProcTHOR houses: LOG-Nav and the oracle-goal variant",
+        params={"variants": ("lognav", "oracle_goal")},
         quick={"seeds": (10000,), "n_procthor": 0, "episodes_per_task": 2, "variants": ("lognav",)},
         # 400 episodes per task: 0.02 is eight episodes either way
         headline=(Figure("figures.lognav_objectnav_sr", 0.02), Figure("figures.lognav_objectnav_spl", 0.02),
