@@ -5,6 +5,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 import torch
+from conftest import box_room_scene
 
 from lognav.planning.classical import ClassicalPlanner
 from lognav.planning.local_planner import (
@@ -23,7 +24,6 @@ from lognav.planning.train_local import (
     train_local_planner,
 )
 from lognav.sim.camera import Camera, CameraConfig, camera_pose
-from tests.conftest import box_room_scene
 
 
 def test_frames_round_trip_and_forward_is_the_heading():

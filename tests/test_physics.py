@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from test_navigation import ring_memory, ring_scene  # noqa: F401 (fixture)
 
 from lognav.agent.loop import Instruction, NavigationAgent
 from lognav.planning.executor import ExecutorConfig
@@ -9,7 +10,6 @@ from lognav.sim.camera import CameraConfig
 from lognav.sim.env import Env, Look, MoveTo
 from lognav.sim.physics import PhysicsEnv
 from lognav.sim.robot import Pose2D
-from tests.test_navigation import ring_memory, ring_scene  # noqa: F401 (fixture)
 
 
 @pytest.fixture(scope="module")
