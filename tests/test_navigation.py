@@ -180,3 +180,18 @@ def test_the_decision_log_holds_every_context_and_answer(ring_memory, tmp_path):
     assert len(lines) == result.decisions
     assert [r["action_taken"] for r in lines] == ["plan", "navigate", "done"]
     assert set(lines[0]["context"]) == set("BIMPTSOA") and lines[-1]["answer"]["backend"] == "rules"
+
+
+def test_a_connection_missing_from_G_is_planned_on_the_map(ring_memory):
+    import copy
+
+    scene, occ, graph = ring_memory
+    cut = copy.deepcopy(graph)
+    for door in (DOOR_AB, DOOR_AC):  # G now has no way out of region a; the map still has
+        cut.graph.remove_node(_entrance_near(cut, door))
+    plan = plan_global(cut, occ, (1.0, 1.5), (7.0, 1.5, 0.4))
+    assert plan.via == "occupancy" and plan.entrances == []
+    assert plan.length == pytest.approx(6.0 - 0.75, abs=0.4)  # straight through the a-b door
+    env, agent = _agent(scene, occ, cut)
+    result = agent.run(Instruction(p_end=(7.0, 1.5, 0.4)), Pose2D(1.0, 1.5, 0.0))
+    assert result.outcome == "arrived", result.reason

@@ -23,6 +23,7 @@ from skimage.graph import MCP_Geometric
 from ..errors import LognavError
 from ..memory.occupancy import OccupancyMap
 from ..memory.topology import TopoGraph, TopologyError
+from .grid import smooth_path
 
 
 class PlanError(LognavError, ValueError):
@@ -83,12 +84,16 @@ class GlobalPlan:
     approach_distance: float
     length: float
     start: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    via: str = "graph"
+    """``"graph"`` (a route over G) or ``"occupancy"`` (G had no route between the start's region and
+    the goal's although the map connects them: waypoints at the corners of the map's shortest path)."""
 
     def to_dict(self) -> dict:
         """JSON-ready form (for the agent's context and the decision log)."""
         return {"waypoints": np.round(self.waypoints, 3).tolist(), "entrances": list(self.entrances),
                 "regions": list(self.regions), "approach": np.round(self.approach, 3).tolist(),
-                "approach_distance_m": round(float(self.approach_distance), 3), "length_m": round(float(self.length), 3)}
+                "approach_distance_m": round(float(self.approach_distance), 3), "length_m": round(float(self.length), 3),
+                "via": self.via}
 
 
 def reachable_mask(occupancy: OccupancyMap, start_xy, clearance: float, snap: float) -> np.ndarray:
@@ -186,12 +191,37 @@ def plan_global(graph: TopoGraph, occupancy: OccupancyMap, start_xy, p_end, conf
                                                  cfg.stop_radius)
     try:
         route = graph.shortest_route(start_xy, approach, avoid_entrances=avoid_entrances, avoid_edges=avoid_edges)
+        via = "graph"
     except TopologyError as exc:
-        reason = "no_route" if "not connected" in str(exc) else ("start_off_map" if "start" in str(exc) else "goal_off_map")
-        raise PlanError(reason, f"no route over the scene graph: {exc}") from exc
-    entrances = [s.id for s in route if s.kind == "entrance"]
-    regions = [s.id for s in route if s.kind == "region"]
-    waypoints = np.array([s.position for s in route if s.kind == "entrance"] + [approach], float).reshape(-1, 2)
+        if avoid_entrances or avoid_edges:
+            # a replan found no other way through G: the blocked way is the only one it knows
+            raise PlanError("no_route", f"no route over the scene graph: {exc}") from exc
+        # G misses a connection the robot's map has (an entrance not extracted): the approach point
+        # is reachable by construction, so plan on the map itself
+        route, via = None, "occupancy"
+    if route is None:
+        waypoints = occupancy_route(reachable, occupancy, start_xy, approach)
+        entrances, regions = [], [r for r in (graph.region_of(start_xy), graph.region_of(approach)) if r]
+    else:
+        entrances = [s.id for s in route if s.kind == "entrance"]
+        regions = [s.id for s in route if s.kind == "region"]
+        waypoints = np.array([s.position for s in route if s.kind == "entrance"] + [approach], float).reshape(-1, 2)
     pts = np.vstack([start_xy, waypoints])
     length = float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())
-    return GlobalPlan(waypoints, entrances, regions, approach, approach_distance, length, start_xy)
+    return GlobalPlan(waypoints, entrances, regions, approach, approach_distance, length, start_xy, via)
+
+
+def occupancy_route(reachable: np.ndarray, occupancy: OccupancyMap, start_xy, goal_xy) -> np.ndarray:
+    """(n, 2) float [m]: waypoints of the shortest path over the reachable space, string-pulled
+    (every corner it must turn), the goal last: the plan where G has no route."""
+    frame = occupancy.frame
+    start = frame.to_cells(np.asarray(start_xy, float))[0]
+    cells = np.argwhere(reachable)
+    if not (frame.inside(start[None])[0] and reachable[tuple(start)]):
+        start = cells[np.argmin(np.linalg.norm(cells - start, axis=1))]
+    end = frame.to_cells(np.asarray(goal_xy, float))[0]
+    mcp = MCP_Geometric(np.where(reachable, 1.0, np.inf), fully_connected=True)
+    mcp.find_costs([tuple(int(v) for v in start)], [tuple(int(v) for v in end)])
+    path = np.asarray(mcp.traceback(tuple(int(v) for v in end)))
+    corners = frame.to_world(smooth_path(path, reachable))[1:]
+    return np.vstack([corners[:-1], np.asarray(goal_xy, float)[None]]) if len(corners) else np.asarray(goal_xy, float)[None]
