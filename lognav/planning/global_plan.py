@@ -192,12 +192,10 @@ def plan_global(graph: TopoGraph, occupancy: OccupancyMap, start_xy, p_end, conf
     try:
         route = graph.shortest_route(start_xy, approach, avoid_entrances=avoid_entrances, avoid_edges=avoid_edges)
         via = "graph"
-    except TopologyError as exc:
-        if avoid_entrances or avoid_edges:
-            # a replan found no other way through G: the blocked way is the only one it knows
-            raise PlanError("no_route", f"no route over the scene graph: {exc}") from exc
-        # G misses a connection the robot's map has (an entrance not extracted): the approach point
-        # is reachable by construction, so plan on the map itself
+    except TopologyError:
+        # G has no (other) route, but the approach point is reachable on the robot's map by
+        # construction: an entrance G missed, or one found blocked whose way round G does not know
+        # (a closed door the live map has seen is not reachable any more, so it is not planned through)
         route, via = None, "occupancy"
     if route is None:
         waypoints = occupancy_route(reachable, occupancy, start_xy, approach)
