@@ -152,3 +152,22 @@ def test_headline_figures_exist_in_the_committed_results():
         missing = [f.key for f in spec.headline if lookup(data, f.key) is None]
         assert not missing, f"{spec.name}: headline figures {missing} not in its committed JSON"
 
+
+
+def test_committed_results_come_from_a_clean_tree():
+    import json
+    import subprocess
+
+    from lognav.provenance import REPO_ROOT
+
+    files = subprocess.run(["git", "ls-files", "paper_results"], cwd=REPO_ROOT, capture_output=True, text=True,
+                           check=True).stdout.split()
+    dirty = []
+    for name in files:
+        if not name.endswith(".json"):
+            continue
+        data = json.loads((REPO_ROOT / name).read_text())
+        commit = str(data.get("provenance", {}).get("git_commit", "")) if isinstance(data, dict) else ""
+        if commit.endswith("-dirty"):
+            dirty.append(name)
+    assert not dirty, f"results stamped from a tree with uncommitted code: {dirty}"
