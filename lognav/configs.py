@@ -10,10 +10,12 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+from .agent.loop import AgentLoopConfig
 from .embodiment import EMBODIMENT, Embodiment
 from .encoders.crops import CropConfig
 from .encoders.image_tower import TowerConfig
 from .encoders.train import TrainConfig
+from .eval.runner import RunnerConfig
 from .explore.config import ExplorationConfig
 from .memory.field import FieldConfig
 from .memory.mapping import MappingConfig
@@ -21,9 +23,15 @@ from .memory.occupancy import OccupancyConfig
 from .memory.query import QueryConfig
 from .memory.rooms import RoomSegConfig
 from .memory.topology import TopologyConfig
+from .planning.classical import ClassicalPlannerConfig
+from .planning.executor import ExecutorConfig
+from .planning.global_plan import GlobalPlanConfig
+from .planning.local_planner import LocalPlannerConfig
+from .planning.train_local import LocalTrainConfig
 from .scenes.navigability import AgentConfig
 from .scenes.procedural import HouseConfig
 from .sim.camera import CameraConfig
+from .sim.physics import PhysicsConfig
 
 FIELD_CONFIGS = {
     "default": FieldConfig(),
@@ -48,6 +56,14 @@ QUERY_CONFIGS = {
 
 DEFAULTS = {
     "embodiment": EMBODIMENT,
+    "global_plan": GlobalPlanConfig(),
+    "local_planner": LocalPlannerConfig(),
+    "local_planner_training": LocalTrainConfig(),
+    "classical_planner": ClassicalPlannerConfig(),
+    "executor": ExecutorConfig(),
+    "agent_loop": AgentLoopConfig(),
+    "episodes": RunnerConfig(),
+    "physics": PhysicsConfig(),
     "agent": AgentConfig(),
     "house": HouseConfig(),
     "camera": CameraConfig(),
@@ -67,7 +83,9 @@ another (``MappingConfig.field`` is a :class:`FieldConfig`, ``MappingConfig.occu
 :class:`OccupancyConfig` or None for the recording's own)."""
 
 CONFIG_TYPES = (Embodiment, AgentConfig, HouseConfig, CameraConfig, ExplorationConfig, OccupancyConfig, RoomSegConfig,
-                TopologyConfig, MappingConfig, FieldConfig, QueryConfig, CropConfig, TowerConfig, TrainConfig)
+                TopologyConfig, MappingConfig, FieldConfig, QueryConfig, CropConfig, TowerConfig, TrainConfig,
+                GlobalPlanConfig, LocalPlannerConfig, LocalTrainConfig, ClassicalPlannerConfig, ExecutorConfig,
+                AgentLoopConfig, RunnerConfig, PhysicsConfig)
 """Every config dataclass of the package (``tests/test_configs.py`` checks none is missing)."""
 
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from lognav.agent.loop import AgentConfig, Instruction, NavigationAgent
+from lognav.agent.loop import AgentLoopConfig, Instruction, NavigationAgent
 from lognav.bench.topology import scan_occupancy
 from lognav.memory.topology import build_topology
 from lognav.planning.executor import ExecutorConfig
@@ -89,7 +89,7 @@ def test_plan_errors_say_why(ring_memory, start, goal, reason):
 
 def _agent(scene, occ, graph, **config):
     env = Env(scene, CameraConfig(width=160, height=120))
-    return env, NavigationAgent(env, graph, occ, executor=ExecutorConfig(planner="grid"), config=AgentConfig(**config))
+    return env, NavigationAgent(env, graph, occ, executor=ExecutorConfig(planner="grid"), config=AgentLoopConfig(**config))
 
 
 def test_agent_arrives_through_the_door(ring_memory):
@@ -124,7 +124,7 @@ def test_no_route_left_ends_in_an_error_report_within_the_step_limit(ring_memory
     result = agent.run(Instruction(p_end=(7.0, 1.5, 0.4)), Pose2D(1.0, 1.5, 0.0))
     assert result.outcome == "error"
     assert result.failure in ("plan_failed", "stuck")
-    assert result.execution["steps"] <= AgentConfig().max_control_steps
+    assert result.execution["steps"] <= AgentLoopConfig().max_control_steps
 
 
 # -- bad input: each ends in a clear outcome, never a crash, a hang or a loop ---------------------------

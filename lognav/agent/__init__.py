@@ -20,8 +20,8 @@ from .backends import (
            make_backend,
 )
 from .context import build_context
-from .loop import FAILURES, AgentConfig, Instruction, NavigationAgent, TaskResult
+from .loop import FAILURES, AgentLoopConfig, Instruction, NavigationAgent, TaskResult
 
 __all__ = ["ACTIONS", "ActionError", "validate_action", "BackendError", "Decision", "LlamaCppBackend", "OpenAIBackend",
-           "RuleLimits", "RulesBackend", "make_backend", "build_context", "FAILURES", "AgentConfig", "Instruction",
+           "RuleLimits", "RulesBackend", "make_backend", "build_context", "FAILURES", "AgentLoopConfig", "Instruction",
            "NavigationAgent", "TaskResult"]

@@ -6,7 +6,7 @@ Each decision: build the context (:mod:`lognav.agent.context`), ask the backend
 the answer and what was done as one JSON line.
 
 Beyond the paper (its stated limitation, scene changes not folded back into the map): with
-``AgentConfig.fold_changes`` the live occupancy map (obstacles the robot saw during a task) and
+``AgentLoopConfig.fold_changes`` the live occupancy map (obstacles the robot saw during a task) and
 the entrances it found blocked are kept for the next task, so the next plan avoids them from the
 start. Without it every task starts from the map as it was built.
 
@@ -58,7 +58,7 @@ class Instruction:
 
 
 @dataclass(frozen=True)
-class AgentConfig:
+class AgentLoopConfig:
     """The task loop."""
 
     max_control_steps: int = 500
@@ -109,12 +109,12 @@ class NavigationAgent:
     """
 
     def __init__(self, env: Env, graph: TopoGraph, occupancy: OccupancyMap, query=None, planner=None, backend=None,
-                 config: AgentConfig | None = None, executor: ExecutorConfig | None = None,
+                 config: AgentLoopConfig | None = None, executor: ExecutorConfig | None = None,
                  plan_config: GlobalPlanConfig | None = None, log_path=None):
         self.env, self.graph, self.query, self.planner = env, graph, query, planner
         self.base_occupancy = occupancy
         self.backend = backend or RulesBackend()
-        self.config = config or AgentConfig()
+        self.config = config or AgentLoopConfig()
         self.executor_config = executor or ExecutorConfig()
         self.plan_config = plan_config
         self.log_path = Path(log_path) if log_path else None

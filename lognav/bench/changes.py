@@ -10,7 +10,7 @@ part). Ground truth says whether a route still exists (the changed house's navig
 * where none does: the share that end in an error report within the step limit (never a loop);
 * beyond the paper: the same task again. Without folding changes back the robot repeats the
   first try exactly (the paper's behaviour: its map does not change); with folding
-  (``AgentConfig.fold_changes``) it starts from what it saw, and its global replans and path
+  (``AgentLoopConfig.fold_changes``) it starts from what it saw, and its global replans and path
   length on the second try are reported beside the first's.
 """
 
@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
-from ..agent.loop import AgentConfig, Instruction, NavigationAgent
+from ..agent.loop import AgentLoopConfig, Instruction, NavigationAgent
 from ..encoders import load_encoder
 from ..explore.config import ExplorationConfig
 from ..memory.topology import TopoGraph
@@ -78,7 +78,7 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES[:5], tasks_per_
                 route = bool(np.isfinite(cgrid.geodesic_distance(a, b)))
                 env = Env(changed, CameraConfig(width=160, height=120), grid=cgrid)
                 agent = NavigationAgent(env, graph, mapped.bundle.occupancy, planner=planner,
-                                        config=AgentConfig(fold_changes=True))
+                                        config=AgentLoopConfig(fold_changes=True))
                 start = Pose2D(float(a[0]), float(a[1]), float(rng.uniform(-np.pi, np.pi)))
                 tries = []
                 for _ in range(2):
@@ -104,7 +104,7 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES[:5], tasks_per_
             figures[f"{kind}_arrived"] = float(np.mean([r["first"]["arrived"] for r in ok]))
         if blocked:
             figures[f"{kind}_error_reported"] = float(np.mean([r["first"]["outcome"] == "error"
-                                                                and r["first"]["steps"] <= AgentConfig().max_control_steps
+                                                                and r["first"]["steps"] <= AgentLoopConfig().max_control_steps
                                                                 for r in blocked]))
     ok = [r for r in records if r["route_exists"] and r["first"]["global_replans"] > 0]
     if ok:

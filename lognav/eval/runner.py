@@ -29,7 +29,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from ..agent.backends import RulesBackend
-from ..agent.loop import AgentConfig, Instruction, NavigationAgent
+from ..agent.loop import AgentLoopConfig, Instruction, NavigationAgent
 from ..encoders.crops import crop_instance
 from ..explore.config import ExplorationConfig
 from ..memory.query import GoalQuery
@@ -153,7 +153,7 @@ def run_house(scene, records_path, config: RunnerConfig | None = None, encoder=N
     goal_camera = Camera(scene, CameraConfig(width=320, height=240))
     env = Env(scene, CameraConfig(width=cfg.nav_width, height=cfg.nav_height), grid=grid)
     agent = NavigationAgent(env, graph, mapped.bundle.occupancy, query=query, planner=planner,
-                            backend=backend or RulesBackend(), config=AgentConfig(),
+                            backend=backend or RulesBackend(), config=AgentLoopConfig(),
                             executor=ExecutorConfig(planner=cfg.planner))
     for task in cfg.tasks:
         episodes = make_episodes(scene, task, cfg.episodes_per_task, cfg.episode_seed, grid=grid)

@@ -94,14 +94,23 @@ class LocalTrainConfig:
     clearance: float = 0.25
     """Poses and goals keep this distance from surveyed obstacles [m]."""
     epochs: int = 40
+    """Passes over the training samples (the best epoch on the TUNE houses is kept)."""
     batch_size: int = 128
+    """Samples per step (iPlanner: 128)."""
     lr: float = 1e-3
+    """AdamW learning rate, cosine-annealed to 0 over the epochs."""
     weight_decay: float = 1e-4
+    """AdamW weight decay."""
     obstacle_weight: float = 4.0
+    """Weight of the mean cost along the path."""
     motion_weight: float = 1.0
+    """Weight of the path length over the straight distance, less one."""
     goal_weight: float = 3.0
+    """Weight of log(|goal - last keypoint| + 1)."""
     fear_weight: float = 0.5
+    """Weight of the fear head's binary cross-entropy."""
     seed: int = 0
+    """Seed of the data (poses, goals, survey) and of the initialisation and batch order."""
 
 
 def survey_map(scene, grid: NavGrid, rng: np.random.Generator, config: LocalTrainConfig) -> OccupancyMap:
