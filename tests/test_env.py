@@ -7,7 +7,16 @@ from conftest import box_room_scene
 from lognav.errors import PoseError
 from lognav.scenes.model import SceneObject
 from lognav.sim.camera import CameraConfig
-from lognav.sim.env import Env, Look, MoveTo, Rotate, SetHeading, StepResult, Stop, run_policy
+from lognav.sim.env import (
+    Env,
+    Look,
+    MoveTo,
+    Rotate,
+    SetHeading,
+    StepResult,
+    Stop,
+    run_policy,
+)
 from lognav.sim.robot import Pose2D
 
 
