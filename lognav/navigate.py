@@ -122,15 +122,19 @@ def decision_table(log_path):
 
 
 def ego_views(scene, local_paths: list, n: int = 4, camera: CameraConfig | None = None) -> list[dict]:
-    """Up to ``n`` of a task's learned-planner calls, evenly spread, each with its depth image
+    """Up to ``n`` of a task's learned-planner calls, evenly spread over those planning beyond 1.8 m
+    (the floor nearer than about 1.4 m is below the camera's view), each with its depth image
     rendered again at the recorded pose: ``depth`` (h, w) [m], ``keypoints_robot`` (k, 2) [m],
     ``fear``, ``intrinsics`` (3, 3)."""
     from .sim.camera import Camera, camera_pose
 
     if not local_paths:
         return []
+    # the floor is in view from about 1.4 m ahead: prefer calls whose path reaches beyond that
+    far = [k for k, rec in enumerate(local_paths) if np.asarray(rec["keypoints_robot"])[:, 0].max() > 1.8] or \
+        list(range(len(local_paths)))
     cam = Camera(scene, camera or CameraConfig(width=160, height=120))
-    picks = np.unique(np.linspace(0, len(local_paths) - 1, min(n, len(local_paths))).round().astype(int))
+    picks = [far[k] for k in np.unique(np.linspace(0, len(far) - 1, min(n, len(far))).round().astype(int))]
     out = []
     for i in picks:
         rec = local_paths[i]
