@@ -145,32 +145,44 @@ class Env:
 
     def step(self, action: Action) -> StepResult:
         """Carry out one action; see the action classes."""
-        robot = self._require_reset()
+        before = self._current_pose()
         self.steps += 1
-        before = robot.pose
         result = StepResult(before)
         if isinstance(action, Rotate):
-            robot.pose = Pose2D(before.x, before.y, wrap_angle(before.yaw + action.delta))  # never collides
+            self._turn(wrap_angle(before.yaw + action.delta))
         elif isinstance(action, SetHeading):
-            robot.pose = Pose2D(before.x, before.y, float(action.yaw))
+            self._turn(float(action.yaw))
         elif isinstance(action, MoveTo):
-            result.blocked = not robot.follow([np.asarray(action.xy, float)], max_segment=np.inf)
-            result.moved = float(np.linalg.norm(robot.pose.xy - before.xy))
+            result.blocked = not self._drive(np.asarray(action.xy, float))
+            result.moved = float(np.linalg.norm(self._current_pose().xy - before.xy))
         elif isinstance(action, Look):
             result.observation = self._camera.render(self.camera_pose(action.pan))
         elif isinstance(action, Stop):
             result.done, result.why = True, action.reason
         else:
             raise TypeError(f"unknown action {action!r}; expected Rotate, SetHeading, MoveTo, Look or Stop")
-        result.pose = robot.pose
+        result.pose = self._current_pose()
         if not result.done and self.max_steps is not None and self.steps >= self.max_steps:
             result.done, result.why = True, "max_steps"
         return result
 
+    # -- how the base moves: kinematic here, simulated in lognav.sim.physics.PhysicsEnv -------------
+    def _current_pose(self) -> Pose2D:
+        return self._require_reset().pose
+
+    def _turn(self, yaw: float) -> None:
+        """Turn in place to ``yaw`` [rad] (never collides)."""
+        robot = self._require_reset()
+        robot.pose = Pose2D(robot.pose.x, robot.pose.y, float(yaw))
+
+    def _drive(self, xy: np.ndarray) -> bool:
+        """Drive straight to ``xy`` [m]; False where the true grid stopped it short."""
+        return self._require_reset().follow([xy], max_segment=np.inf)
+
     def camera_pose(self, pan: float = 0.0) -> np.ndarray:
         """``world_T_cam`` of the robot's camera, panned by ``pan`` [rad]; rounded to 1e-6 as a
         recording stores it, so a map rebuilt from the recording equals the live one."""
-        pose = self._require_reset().pose
+        pose = self._current_pose()
         return np.round(camera_pose(pose.x, pose.y, wrap_angle(pose.yaw + pan), self.camera_height), 6)
 
     # -- scoring: ground truth, never shown to a policy --------------------------------------------

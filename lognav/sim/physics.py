@@ -26,7 +26,7 @@ from ..grid import wrap_angle
 from ..scenes.model import Scene
 from ..scenes.navigability import NavGrid
 from .camera import CameraConfig
-from .env import Env, Look, MoveTo, Rotate, SetHeading, StepResult, Stop
+from .env import Env, StepResult
 from .pybullet_scene import PybulletScene
 from .robot import Pose2D
 
@@ -173,37 +173,19 @@ class PhysicsEnv(Env):
                 return False
         return False
 
-    # -- the Env interface -------------------------------------------------------------------------
-    def step(self, action) -> StepResult:
+    # -- the Env motion hooks -----------------------------------------------------------------------
+    def _current_pose(self) -> Pose2D:
         if self._pose is None:
             raise RuntimeError("PhysicsEnv.step before reset: place the robot first")
-        self.steps += 1
-        before = self._pose
-        result = StepResult(before)
-        if isinstance(action, Rotate):
-            self._turn_to(wrap_angle(before.yaw + action.delta))
-        elif isinstance(action, SetHeading):
-            self._turn_to(float(action.yaw))
-        elif isinstance(action, MoveTo):
-            result.blocked = not self._drive_to(action.xy)
-            self._blocked_moves += int(result.blocked)
-            result.moved = float(np.linalg.norm(self._pose.xy - before.xy))
-        elif isinstance(action, Look):
-            result.observation = self._camera.render(self.camera_pose(action.pan))
-        elif isinstance(action, Stop):
-            result.done, result.why = True, action.reason
-        else:
-            raise TypeError(f"unknown action {action!r}; expected Rotate, SetHeading, MoveTo, Look or Stop")
-        result.pose = self._pose
-        if not result.done and self.max_steps is not None and self.steps >= self.max_steps:
-            result.done, result.why = True, "max_steps"
-        return result
+        return self._pose
 
-    def camera_pose(self, pan: float = 0.0) -> np.ndarray:
-        from .camera import camera_pose
+    def _turn(self, yaw: float) -> None:
+        self._turn_to(yaw)
 
-        pose = self._pose
-        return np.round(camera_pose(pose.x, pose.y, wrap_angle(pose.yaw + pan), self.camera_height), 6)
+    def _drive(self, xy) -> bool:
+        ok = self._drive_to(xy)
+        self._blocked_moves += int(not ok)
+        return ok
 
     @property
     def collisions(self) -> int:
