@@ -25,20 +25,14 @@ from tqdm.auto import tqdm
 from ..agent.backends import BackendError, LlamaCppBackend, OpenAIBackend, RulesBackend
 from ..agent.loop import Instruction, NavigationAgent
 from ..encoders import load_encoder
-from ..explore.config import ExplorationConfig
 from ..io.cache import cache_root
-from ..memory.topology import TopoGraph
-from ..pipeline import map_scene
 from ..planning.local_planner import LocalPlanner
 from ..provenance import provenance, write_json
-from ..scenes.changes import block_route
-from ..scenes.navigability import NavGrid
-from ..scenes.procedural import generate_house
 from ..seeds import DEFAULT_EVAL_HOUSES
 from ..sim.camera import CameraConfig
 from ..sim.env import Env
 from ..sim.robot import Pose2D
-from .changes import _pairs
+from .changes import mapped_house, route_changes
 
 
 def decision_points(seeds, tasks_per_house: int, seed: int, log_dir: Path) -> list[dict]:
@@ -47,23 +41,11 @@ def decision_points(seeds, tasks_per_house: int, seed: int, log_dir: Path) -> li
     planner = LocalPlanner.load()
     records = []
     for house in tqdm(seeds, desc="agent bench: decision points"):
-        scene = generate_house(int(house))
-        mapped = map_scene(scene, ExplorationConfig(width=320, height=240), encoder=encoder, seed=0, progress=False)
-        graph = TopoGraph.from_dict(mapped.bundle.graph)
-        grid = NavGrid(scene)
+        scene, mapped, graph, grid = mapped_house(house, encoder)
         rng = np.random.default_rng([seed, int(house)])
-        done = 0
-        for a, b in _pairs(grid, 10 * tasks_per_house, rng):
-            if done >= tasks_per_house:
-                break
-            change = block_route(scene, grid, grid.shortest_path(a, b), ("closed_door", "doorway", "corridor")[done % 3], rng)
-            if change is None:
-                continue
-            changed = change[0]
-            cgrid = NavGrid(changed)
-            if not (cgrid.is_traversable(a) and cgrid.is_traversable(b)):
-                continue
-            done += 1
+        kinds = ("closed_door", "doorway", "corridor")
+        tasks = route_changes(scene, grid, rng, lambda k: kinds[k % 3], tasks_per_house, 10 * tasks_per_house)
+        for done, (a, b, changed, _, cgrid, _) in enumerate(tasks, start=1):
             log = log_dir / f"{house}_{done}.jsonl"
             log.unlink(missing_ok=True)
             env = Env(changed, CameraConfig(width=160, height=120), grid=cgrid)

@@ -49,6 +49,39 @@ def _pairs(grid: NavGrid, n: int, rng, min_distance: float = 5.0) -> list:
     return out
 
 
+def mapped_house(house: int, encoder):
+    """A procedural EVAL house with its map (the query bench's: 320x240, exploration seed 0), G and the
+    true grid: ``(scene, mapped, graph, grid)``."""
+    scene = generate_house(int(house))
+    mapped = map_scene(scene, ExplorationConfig(width=320, height=240), encoder=encoder, seed=0, progress=False)
+    return scene, mapped, TopoGraph.from_dict(mapped.bundle.graph), NavGrid(scene)
+
+
+def route_changes(scene, grid: NavGrid, rng, kind_of, n: int, n_pairs: int, need_route: bool = False):
+    """Up to ``n`` tasks in the house changed on their way: ``(a, b, changed, what, changed_grid, route_exists)``.
+
+    Start/goal pairs (:func:`_pairs`, ``n_pairs`` drawn) get a change of kind ``kind_of(k)`` (k = tasks
+    so far) on their true shortest path (:func:`~lognav.scenes.changes.block_route`); pairs with no
+    place for it, with an end the change covers, or (``need_route``) with no way left, are skipped.
+    """
+    done = 0
+    for a, b in _pairs(grid, n_pairs, rng):
+        if done >= n:
+            return
+        change = block_route(scene, grid, grid.shortest_path(a, b), kind_of(done), rng)
+        if change is None:
+            continue
+        changed, what = change
+        cgrid = NavGrid(changed)
+        if not (cgrid.is_traversable(a) and cgrid.is_traversable(b)):
+            continue
+        route = bool(np.isfinite(cgrid.geodesic_distance(a, b)))
+        if need_route and not route:
+            continue
+        done += 1
+        yield a, b, changed, what, cgrid, route
+
+
 def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES[:5], tasks_per_kind: int = 3, seed: int = 0,
         progress: bool = True) -> dict:
     """Run the scene-change tasks and write ``changes.json``."""
@@ -57,25 +90,11 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES[:5], tasks_per_
     planner = LocalPlanner.load()
     records = []
     for house in tqdm(seeds, desc="scene changes", disable=not progress):
-        scene = generate_house(int(house))
-        mapped = map_scene(scene, ExplorationConfig(width=320, height=240), encoder=encoder, seed=0, progress=False)
-        graph = TopoGraph.from_dict(mapped.bundle.graph)
-        grid = NavGrid(scene)
+        scene, mapped, graph, grid = mapped_house(house, encoder)
         rng = np.random.default_rng([seed, int(house)])
         for kind in CHANGE_KINDS:
-            done = 0
-            for a, b in _pairs(grid, 6 * tasks_per_kind, rng):
-                if done >= tasks_per_kind:
-                    break
-                change = block_route(scene, grid, grid.shortest_path(a, b), kind, rng)
-                if change is None:
-                    continue
-                changed, what = change
-                cgrid = NavGrid(changed)
-                if not (cgrid.is_traversable(a) and cgrid.is_traversable(b)):
-                    continue
-                done += 1
-                route = bool(np.isfinite(cgrid.geodesic_distance(a, b)))
+            for a, b, changed, what, cgrid, route in route_changes(scene, grid, rng, lambda k, kind=kind: kind,
+                                                                   tasks_per_kind, 6 * tasks_per_kind):
                 env = Env(changed, CameraConfig(width=160, height=120), grid=cgrid)
                 agent = NavigationAgent(env, graph, mapped.bundle.occupancy, planner=planner,
                                         config=AgentLoopConfig(fold_changes=True))

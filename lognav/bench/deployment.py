@@ -19,20 +19,14 @@ from tqdm.auto import tqdm
 
 from ..agent.loop import Instruction, NavigationAgent
 from ..encoders import load_encoder
-from ..explore.config import ExplorationConfig
-from ..memory.topology import TopoGraph
-from ..pipeline import map_scene
 from ..planning.executor import ExecutorConfig
 from ..planning.local_planner import LocalPlanner
 from ..provenance import provenance, write_json
-from ..scenes.changes import block_route
-from ..scenes.navigability import NavGrid
-from ..scenes.procedural import generate_house
 from ..seeds import DEFAULT_EVAL_HOUSES
 from ..sim.camera import CameraConfig
 from ..sim.physics import PhysicsEnv
 from ..sim.robot import Pose2D
-from .changes import _pairs
+from .changes import mapped_house, route_changes
 
 
 def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES[:3], tasks_per_house: int = 4,
@@ -43,24 +37,10 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES[:3], tasks_per_
     learned = LocalPlanner.load()
     records = []
     for house in tqdm(seeds, desc="deployment", disable=not progress):
-        scene = generate_house(int(house))
-        mapped = map_scene(scene, ExplorationConfig(width=320, height=240), encoder=encoder, seed=0, progress=False)
-        graph = TopoGraph.from_dict(mapped.bundle.graph)
-        grid = NavGrid(scene)
+        scene, mapped, graph, grid = mapped_house(house, encoder)
         rng = np.random.default_rng([seed, int(house)])
-        done = 0
-        for a, b in _pairs(grid, 8 * tasks_per_house, rng):
-            if done >= tasks_per_house:
-                break
-            kind = ("room", "corridor")[done % 2]
-            change = block_route(scene, grid, grid.shortest_path(a, b), kind, rng)
-            if change is None:
-                continue
-            changed, what = change
-            cgrid = NavGrid(changed)
-            if not (cgrid.is_traversable(a) and cgrid.is_traversable(b)) or not np.isfinite(cgrid.geodesic_distance(a, b)):
-                continue
-            done += 1
+        for a, b, changed, what, cgrid, _ in route_changes(scene, grid, rng, lambda k: ("room", "corridor")[k % 2],
+                                                           tasks_per_house, 8 * tasks_per_house, need_route=True):
             start = Pose2D(float(a[0]), float(a[1]), float(rng.uniform(-np.pi, np.pi)))
             rec = {"house": int(house), "change": what, "start": np.round(a, 2).tolist(), "goal": np.round(b, 2).tolist(),
                    "shortest_m": round(float(cgrid.geodesic_distance(a, b)), 2)}
