@@ -17,6 +17,7 @@ from .encoders.image_tower import TowerConfig
 from .encoders.train import TrainConfig
 from .eval.runner import RunnerConfig
 from .explore.config import ExplorationConfig
+from .memory.alternatives import AlternativesConfig
 from .memory.field import FieldConfig
 from .memory.mapping import MappingConfig
 from .memory.occupancy import OccupancyConfig
@@ -74,6 +75,7 @@ DEFAULTS = {
     "mapping": MappingConfig(),
     "field": FIELD_CONFIGS["default"],
     "query": QUERY_CONFIGS["default"],
+    "goal_alternatives": AlternativesConfig(),
     "crops": CropConfig(),
     "image_tower": TowerConfig(),
     "image_tower_training": TrainConfig(),
@@ -83,7 +85,7 @@ another (``MappingConfig.field`` is a :class:`FieldConfig`, ``MappingConfig.occu
 :class:`OccupancyConfig` or None for the recording's own)."""
 
 CONFIG_TYPES = (Embodiment, AgentConfig, HouseConfig, CameraConfig, ExplorationConfig, OccupancyConfig, RoomSegConfig,
-                TopologyConfig, MappingConfig, FieldConfig, QueryConfig, CropConfig, TowerConfig, TrainConfig,
+                TopologyConfig, MappingConfig, FieldConfig, QueryConfig, AlternativesConfig, CropConfig, TowerConfig, TrainConfig,
                 GlobalPlanConfig, LocalPlannerConfig, LocalTrainConfig, ClassicalPlannerConfig, ExecutorConfig,
                 AgentLoopConfig, RunnerConfig, PhysicsConfig)
 """Every config dataclass of the package (``tests/test_configs.py`` checks none is missing)."""

@@ -8,6 +8,7 @@ from lognav.bench.topology import scan_occupancy
 from lognav.memory.topology import build_topology
 from lognav.planning.executor import ExecutorConfig
 from lognav.planning.global_plan import PlanError, plan_global
+from lognav.planning.local_planner import LocalPlanner
 from lognav.scenes.model import Door, Room, Scene, Wall
 from lognav.sim.camera import CameraConfig
 from lognav.sim.env import Env
@@ -100,6 +101,22 @@ def test_agent_arrives_through_the_door(ring_memory):
     assert np.linalg.norm(env.true_path[-1] - (7.0, 1.5)) < 1.0
     assert result.execution["global_replans"] == 0
     assert env.collisions == 0
+
+
+@pytest.mark.parametrize("start, goal", [((1.0, 0.5, 0.0), (7.0, 2.6, 0.4)),   # from a far corner
+                                         ((3.7, 2.7, 0.0), (4.6, 2.7, 0.4))])  # from beside the jamb
+def test_a_door_approached_at_an_angle_is_driven_through_square_to_its_wall(ring_memory, start, goal):
+    scene, occ, graph = ring_memory
+    env = Env(scene, CameraConfig(width=160, height=120))
+    agent = NavigationAgent(env, graph, occ, planner=LocalPlanner.load())  # the shipped network drives
+    result = agent.run(Instruction(p_end=goal), Pose2D(*start))
+    assert result.outcome == "arrived", result.reason
+    path = env.true_path
+    in_wall = path[np.abs(path[:, 0] - DOOR_AB[0]) < 0.15]  # the positions within the wall's thickness
+    assert len(in_wall) >= 1  # it went through the door, not round it
+    assert np.abs(in_wall[:, 1] - DOOR_AB[1]).max() < 0.3  # clear of the jambs (0.5 m off, less the 0.18 m radius)
+    # heading for the next waypoint from the door's edge used to turn it round in the gap ("revisit")
+    assert result.execution["troubles"] == {} and env.collisions == 0
 
 
 def test_a_closed_door_is_replanned_around_and_remembered(ring_memory):

@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..memory.alternatives import AlternativesConfig, text_alternatives
 from ..memory.occupancy import OccupancyMap
 from ..memory.topology import TopoGraph
 from ..planning.executor import Executor, ExecutorConfig, live_map
@@ -50,11 +51,15 @@ class Instruction:
     """(3,) float, world frame [m]: a goal point, snapped by the query to the nearest observed surface."""
     p_end: tuple | None = None
     """(3,) float, world frame [m]: used as the goal as it is (the oracle-goal variant)."""
+    any_instance: bool = False
+    """Text goals: any object that answers the text will do (ObjectNav, "find a bed"); the agent
+    goes to the nearest of the places the map scores almost as well as the best
+    (:mod:`lognav.memory.alternatives`) instead of the best-scoring one."""
 
     def to_dict(self) -> dict:
         return {"text": self.text, "has_image": self.image is not None,
                 "point": None if self.point is None else [float(v) for v in self.point],
-                "given_goal": self.p_end is not None}
+                "given_goal": self.p_end is not None, "any_instance": self.any_instance}
 
 
 @dataclass(frozen=True)
@@ -106,17 +111,21 @@ class NavigationAgent:
     backend : RulesBackend, OpenAIBackend or LlamaCppBackend
     log_path : path, optional
         Decision log (JSON lines, appended).
+    alternatives : AlternativesConfig, optional
+        Which other places answer an ``any_instance`` text goal.
     """
 
     def __init__(self, env: Env, graph: TopoGraph, occupancy: OccupancyMap, query=None, planner=None, backend=None,
                  config: AgentLoopConfig | None = None, executor: ExecutorConfig | None = None,
-                 plan_config: GlobalPlanConfig | None = None, log_path=None):
+                 plan_config: GlobalPlanConfig | None = None, log_path=None,
+                 alternatives: AlternativesConfig | None = None):
         self.env, self.graph, self.query, self.planner = env, graph, query, planner
         self.base_occupancy = occupancy
         self.backend = backend or RulesBackend()
         self.config = config or AgentLoopConfig()
         self.executor_config = executor or ExecutorConfig()
         self.plan_config = plan_config
+        self.alternatives = alternatives
         self.log_path = Path(log_path) if log_path else None
         self.kept_occupancy: OccupancyMap | None = None
         self.kept_blocked: set = set()
@@ -127,20 +136,27 @@ class NavigationAgent:
 
     # -- the goal ----------------------------------------------------------------------------------
     def _goal(self, instruction: Instruction):
-        """(p_end or None, confidence, message)."""
+        """(goal points (k, 3), best first, or None; confidence; message)."""
         if instruction.p_end is not None:
-            return np.asarray(instruction.p_end, float), 1.0, "given"
+            return np.asarray(instruction.p_end, float)[None], 1.0, "given"
         if self.query is None:
             return None, 0.0, "no query available for this instruction"
+        alternatives = np.zeros((0, 3))
         if instruction.image is not None:
             r = self.query.image(instruction.image)
         elif instruction.point is not None:
             r = self.query.point(instruction.point)
         elif instruction.text:
             r = self.query.text(instruction.text)
+            if instruction.any_instance:
+                alternatives = text_alternatives(self.query, r, instruction.text, self.alternatives)
         else:
             return None, 0.0, "empty instruction"
-        return (np.asarray(r.p_end, float) if r.found else None), float(r.confidence), r.message or "found"
+        if not r.found:
+            return None, float(r.confidence), r.message or "not found"
+        goals = np.vstack([np.asarray(r.p_end, float).reshape(1, 3), alternatives])
+        message = r.message or "found" + (f" (and {len(alternatives)} alternatives)" if len(alternatives) else "")
+        return goals, float(r.confidence), message
 
     def _allowed(self, status: dict, has_plan: bool) -> list:
         event = status.get("event")
@@ -186,12 +202,14 @@ class NavigationAgent:
             actions.append(action)
             before = dict(status)
             if action == "plan":
-                p_end, confidence, message = self._goal(instruction)
-                if p_end is None:
+                goals, confidence, message = self._goal(instruction)
+                if goals is None:
                     status.update(event="not_found", detail=message)
                 else:
+                    p_end = goals[0]
                     try:
-                        plan = ex.plan_to(p_end)
+                        plan = ex.plan_to(goals[0]) if len(goals) == 1 else ex.plan_to_nearest(goals)
+                        p_end = ex.p_end
                         plans.append({**plan.to_dict(), "why": "plan"})
                         status.update(event="planned", detail="")
                     except PlanError as exc:

@@ -101,7 +101,8 @@ def _instruction(episode, scene, grid, geometry, oracle: bool, camera: Camera) -
         obs = camera.render(np.asarray(episode.goal["image_world_T_cam"], float))
         crop = crop_instance(obs.rgb, obs.instance == episode.goal["instance_id"])
         return Instruction(image=crop)
-    return Instruction(text=episode.goal["text"])
+    # ObjectNav: any instance of the category counts (its success rule), so the agent may take the nearest
+    return Instruction(text=episode.goal["text"], any_instance=episode.task == "objectnav")
 
 
 def score_episode(episode, result, env: Env, scene, geometry: GoalGeometry) -> dict:

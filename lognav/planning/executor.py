@@ -30,7 +30,7 @@ from ..grid import wrap_angle
 from ..memory.occupancy import OCCUPIED, OccupancyMap
 from ..memory.topology import TopoGraph
 from ..sim.env import Env, Look, MoveTo, SetHeading, StepResult
-from .global_plan import GlobalPlan, GlobalPlanConfig, PlanError, plan_global
+from .global_plan import GlobalPlan, GlobalPlanConfig, PlanError, plan_global, reachable_mask
 from .grid import planning_mask, smooth_path
 from .local_planner import LocalPlanner, densify, robot_to_world, world_to_robot
 
@@ -45,7 +45,14 @@ class ExecutorConfig:
     step_m: float = 0.25
     """Distance driven per control step (one depth frame) [m]."""
     waypoint_tolerance: float = 0.4
-    """An entrance waypoint counts as passed this close [m]."""
+    """A corner waypoint (of a plan over the map where G had no route) counts as passed this close [m]."""
+    entrance_tolerance: float = 0.2
+    """An entrance's centre counts as reached this close [m]; then the robot drives through it,
+    square to the wall, before it heads for the next waypoint (cutting a door's corner from a
+    diagonal approach runs the base into the jamb, which the camera no longer sees)."""
+    exit_depth: float = 0.35
+    """The entrance counts as passed once the robot is this far beyond the wall line [m] (it aims
+    ``exit_depth`` beyond it, on the side of the next waypoint)."""
     goal_tolerance: float = 0.25
     """The approach point counts as reached this close [m] (iPlanner: 0.25 m)."""
     view_half_angle_deg: float = 30.0
@@ -64,6 +71,15 @@ class ExecutorConfig:
     """Places closer than this count as the same for ``revisit`` [m]."""
     max_revisits: int = 8
     """Steps within ``revisit_radius`` of one earlier position (on one segment) before ``revisit``."""
+    straight_within: float = 0.5
+    """A waypoint this close is driven to in a straight line when the live map shows the line clear [m]."""
+    max_detour_ratio: float = 1.5
+    """A live-map path to a waypoint longer than ``max_detour_ratio`` times the straight distance
+    plus ``max_detour_extra`` is no local path: going round that far is a global replan's choice."""
+    max_detour_extra: float = 1.0
+    """[m], see ``max_detour_ratio``."""
+    bump_radius: float = 0.1
+    """A collision forbids the robot's centre a disc of this radius just ahead of it [m]."""
     local_replan_steps: int = 12
     """Steps the grid planner drives after a local replan before the learned planner takes over again."""
     planner: str = "learned"
@@ -139,6 +155,7 @@ class Executor:
         self.blocked_entrances: set = set()
         self.blocked_edges: set = set()
         self._grid_steps_left = 0
+        self._through_door = False
         self._segment_steps = 0
         self._history: list = []
         self.forbidden = np.zeros(occupancy.shape, bool)
@@ -157,9 +174,76 @@ class Executor:
         self._reset_segment()
         return self.plan
 
+    def plan_to_nearest(self, goals) -> GlobalPlan:
+        """A fresh plan to whichever of the goal points ``goals`` ((k, 3) or (k, 2), world frame [m])
+        has the shortest plan (ObjectNav: any instance will do); raises the last :class:`PlanError`
+        if none can be planned to."""
+        goals = np.asarray(goals, float).reshape(len(goals), -1)
+        clearance = (self.occupancy.config.agent_radius if self.plan_config.clearance is None
+                     else self.plan_config.clearance)
+        reachable = reachable_mask(self.occupancy, self.pose.xy, clearance, self.plan_config.start_snap)
+        best, error = None, None
+        for goal in goals:
+            try:
+                plan = plan_global(self.graph, self.occupancy, self.pose.xy, goal, self.plan_config,
+                                   avoid_entrances=self.blocked_entrances, avoid_edges=self.blocked_edges,
+                                   reachable=reachable)
+            except PlanError as exc:
+                error = exc
+                continue
+            if best is None or plan.length < best[1].length:
+                best = (goal, plan)
+        if best is None:
+            raise error
+        self.p_end, self.plan = best
+        self.segment = 0
+        self._reset_segment()
+        return self.plan
+
     def _reset_segment(self):
         self._segment_steps = 0
         self._history = []
+        self._through_door = False
+
+    def _door(self, segment: int):
+        """(centre (2,), unit normal (2,) pointing to the side the plan goes on, width [m]) of the
+        entrance the waypoint ``segment`` is, or None (a corner or the approach point)."""
+        plan = self.plan
+        if plan.via != "graph" or segment >= len(plan.entrances):
+            return None
+        node = self.graph.graph.nodes[plan.entrances[segment]]
+        centre = plan.waypoints[segment]
+        yaw = float(node.get("yaw", 0.0))
+        normal = np.array([-np.sin(yaw), np.cos(yaw)])
+        # the far side: away from where this segment began (the previous waypoint or the plan's
+        # start); the next waypoint can lie on the wall line itself (two doors off one corridor)
+        before = plan.waypoints[segment - 1] if segment > 0 else plan.start
+        ahead = -float(np.dot(before - centre, normal))
+        if abs(ahead) < 0.05:
+            ahead = float(np.dot(plan.waypoints[segment + 1] - centre, normal))
+        return centre, normal * (1.0 if ahead >= 0 else -1.0), float(node.get("width", 1.0))
+
+    def _target(self) -> tuple[np.ndarray, bool]:
+        """The point to drive to now and whether the current waypoint counts as passed.
+
+        An entrance is passed in two phases: to its centre (``entrance_tolerance``), then through it
+        to ``exit_depth`` beyond the wall line."""
+        cfg = self.config
+        target = self.plan.waypoints[self.segment]
+        here = self.pose.xy
+        if self.segment == len(self.plan.waypoints) - 1:
+            return target, float(np.linalg.norm(target - here)) <= cfg.goal_tolerance
+        door = self._door(self.segment)
+        if door is None:
+            return target, float(np.linalg.norm(target - here)) <= cfg.waypoint_tolerance
+        centre, normal, width = door
+        depth = float(np.dot(here - centre, normal))
+        lateral = abs(float(np.cross(normal, here - centre)))
+        if depth >= cfg.exit_depth - 0.05 and lateral <= width / 2:
+            return target, True  # through the gap (not merely beyond the wall line elsewhere)
+        if not self._through_door and np.linalg.norm(centre - here) <= cfg.entrance_tolerance:
+            self._through_door = True
+        return (centre + normal * cfg.exit_depth if self._through_door else centre), False
 
     def replan_local(self) -> bool:
         """Let the grid planner drive the next steps on the live map; False if it finds no path to the waypoint."""
@@ -174,11 +258,14 @@ class Executor:
     def blocked_here(self) -> tuple[str | None, tuple | None]:
         """The entrance (or through edge) the current segment uses: what a global replan avoids."""
         plan = self.plan
-        if self.segment < len(plan.entrances):
-            return plan.entrances[self.segment], None
-        if plan.entrances:
-            return plan.entrances[-1], None
-        return None, None
+        if not plan.entrances:
+            return None, None
+        # trouble right at an entrance already passed (its jamb) is that entrance's, not the next one's
+        near = [(float(np.linalg.norm(plan.waypoints[i] - self.pose.xy)), e) for i, e in enumerate(plan.entrances)]
+        d, nearest = min(near)
+        if d <= 0.75:
+            return nearest, None
+        return plan.entrances[min(self.segment, len(plan.entrances) - 1)], None
 
     def replan_global(self):
         """Mark the current segment's entrance blocked and plan again (raises :class:`PlanError`)."""
@@ -212,6 +299,9 @@ class Executor:
             if np.linalg.norm(near - end) * occ.resolution > self.config.waypoint_tolerance:
                 return None
             end = near
+        straight = np.linalg.norm(np.asarray(target, float) - self.pose.xy)
+        if dist[tuple(end)] * occ.resolution > max_local_path_length(self.config, straight):
+            return None  # a detour that long is the global planner's to choose (another entrance)
         cells = np.asarray(mcp.traceback(tuple(int(v) for v in end)))
         return frame.to_world(smooth_path(cells, mask))[1:]
 
@@ -236,6 +326,8 @@ class Executor:
         cells = cells[inside]
         if not len(cells):
             return False
+        if self.forbidden.shape == occ.shape and self.forbidden[cells[:, 0], cells[:, 1]].any():
+            return True
         grid = occ.grid
         r = int(np.ceil(self.config.obstacle_clearance / occ.resolution))
         lo, hi = np.maximum(cells.min(0) - r - 1, 0), np.minimum(cells.max(0) + r + 2, grid.shape)
@@ -261,15 +353,30 @@ class Executor:
                 d = self.config.step_m - travelled
             res = self._act(MoveTo(tuple(float(v) for v in p)))
             if res.blocked:
-                ahead = self.pose.xy + 0.1 * np.array([np.cos(self.pose.yaw), np.sin(self.pose.yaw)])
-                cell = self.occupancy.frame.to_cells(ahead)[0]
-                if self.forbidden.shape == self.occupancy.shape and self.occupancy.frame.inside(cell[None])[0]:
-                    self.forbidden[tuple(cell)] = True
+                self._forbid_ahead(p)
                 return False
             travelled += d
             if travelled >= self.config.step_m - 1e-6 or res.done:
                 break
         return True
+
+    def _forbid_ahead(self, towards) -> None:
+        """After a bump: the robot's centre may not enter a disc just ahead of it, in the direction it tried."""
+        occ = self.occupancy
+        if self.forbidden.shape != occ.shape:
+            self.forbidden = np.zeros(occ.shape, bool)
+        d = np.asarray(towards, float) - self.pose.xy
+        n = float(np.linalg.norm(d))
+        u = d / n if n > 1e-6 else np.array([np.cos(self.pose.yaw), np.sin(self.pose.yaw)])
+        centre = self.pose.xy + u * (self.config.bump_radius + occ.resolution)
+        r = self.config.bump_radius
+        xs, ys = np.meshgrid(np.arange(-r, r + 1e-9, occ.resolution), np.arange(-r, r + 1e-9, occ.resolution))
+        pts = centre + np.c_[xs.ravel(), ys.ravel()][(xs.ravel() ** 2 + ys.ravel() ** 2) <= r * r]
+        cells = occ.frame.to_cells(pts)
+        cells = cells[occ.frame.inside(cells)]
+        robot = occ.frame.to_cells(self.pose.xy)[0]
+        self.forbidden[cells[:, 0], cells[:, 1]] = True
+        self.forbidden[tuple(robot)] = False  # where it stands stays its own
 
     def _trouble(self, kind: str, detail: str = "") -> Status:
         self.log.troubles[kind] = self.log.troubles.get(kind, 0) + 1
@@ -281,11 +388,10 @@ class Executor:
         for _ in range(max_steps):
             if self.last.done:
                 return Status("episode_over", self.segment, self.pose.xy.copy(), self.last.why or "")
-            target = self.plan.waypoints[self.segment]
-            last_segment = self.segment == len(self.plan.waypoints) - 1
+            target, passed = self._target()
             dist = float(np.linalg.norm(target - self.pose.xy))
-            if dist <= (cfg.goal_tolerance if last_segment else cfg.waypoint_tolerance):
-                if last_segment:
+            if passed:
+                if self.segment == len(self.plan.waypoints) - 1:
                     return Status("arrived", self.segment, self.pose.xy.copy())
                 self.segment += 1
                 self._reset_segment()
@@ -313,6 +419,12 @@ class Executor:
                 if path_world is None or not len(path_world):
                     self.log.step_seconds.append(time.perf_counter() - t0)
                     return self._trouble("fear", "no path to the waypoint on the live map")
+            elif (self._through_door or dist <= cfg.straight_within) and not self._unsafe(straight := robot_to_world(
+                    densify(goal_robot[None], 0.05), self.pose.xy, self.pose.yaw)):
+                # through a door square to its wall, and the last stretch to a waypoint: a straight line
+                # the live map shows clear (the network is trained on goals beyond its first keypoint)
+                path_world = straight
+                self.log.planner_calls["straight"] = self.log.planner_calls.get("straight", 0) + 1
             else:
                 local = self.planner.plan(obs.depth, goal_robot)
                 self.log.planner_calls["learned"] = self.log.planner_calls.get("learned", 0) + 1
@@ -343,6 +455,11 @@ class Executor:
             if near > cfg.max_revisits:
                 return self._trouble("revisit")
         return Status("step_limit", self.segment, self.pose.xy.copy())
+
+
+def max_local_path_length(config: ExecutorConfig, straight: float) -> float:
+    """The longest path the live-map grid planner may take to a waypoint ``straight`` metres away [m]."""
+    return config.max_detour_ratio * straight + config.max_detour_extra
 
 
 def live_map(occupancy: OccupancyMap) -> OccupancyMap:
