@@ -9,7 +9,7 @@ from lognav.memory.topology import build_topology
 from lognav.planning.executor import ExecutorConfig
 from lognav.planning.global_plan import PlanError, plan_global
 from lognav.planning.local_planner import LocalPlanner
-from lognav.scenes.model import Door, Room, Scene, Wall
+from lognav.scenes.model import Door, Room, Scene, SceneObject, Wall
 from lognav.sim.camera import CameraConfig
 from lognav.sim.env import Env
 from lognav.sim.robot import Pose2D
@@ -77,6 +77,19 @@ def test_approach_point_of_a_goal_in_an_obstacle_lies_on_reachable_floor(ring_me
     plan = plan_global(graph, occ, (1.0, 1.5), (7.95, 1.5, 0.5))  # a point on the wall's face
     assert occ.traversable()[tuple(occ.frame.to_cells(plan.approach)[0])]
     assert 0.1 < plan.approach_distance <= 0.75
+
+
+def test_an_object_against_a_wall_is_approached_from_its_own_room():
+    """A couch against room a's side of the a-b wall, deeper than the wall is thick: from room b,
+    the floor just behind the wall is nearer its far edge than any floor of room a."""
+    scene = ring_scene()
+    scene.objects.append(SceneObject(1, "couch", "a", [3.55, 0.5, 0.0], np.pi / 2, [0.9, 0.8, 0.8]))
+    occ = scan_occupancy(scene, n_poses=40, seed=0)
+    graph = build_topology(occ)
+    p_end = (3.85, 0.5, 0.6)  # on the couch, near the wall
+    plan = plan_global(graph, occ, (7.0, 1.5), p_end)
+    assert plan.approach[0] < DOOR_AB[0], plan.approach  # on room a's side of the wall (x = 4)
+    assert graph.region_of(plan.approach) == graph.region_of((2.0, 1.5))
 
 
 @pytest.mark.parametrize("start, goal, reason", [((1.0, 1.5), (30.0, 1.5, 0.4), "unreachable"),

@@ -119,10 +119,41 @@ def reachable_mask(occupancy: OccupancyMap, start_xy, clearance: float, snap: fl
     return labels == win[tuple(near)]
 
 
+def goal_side(graph: TopoGraph, occupancy: OccupancyMap, reachable: np.ndarray, p_end,
+              max_distance: float = 0.3) -> np.ndarray | None:
+    """(rows, cols) bool: the reachable cells of the region ``p_end`` lies in (or lies within
+    ``max_distance`` [m] of), or None if there is none. An object against a wall is approached from
+    its own room, not from the room behind the wall, which can be as near in the plane."""
+    import shapely
+
+    p = shapely.Point(*np.asarray(p_end, float).reshape(-1)[:2])
+    best, best_distance = None, max_distance
+    for rid in graph.region_ids:
+        outline = np.asarray(graph.graph.nodes[rid].get("polygon", []), float)
+        if len(outline) < 3:
+            continue
+        polygon = shapely.Polygon(outline).buffer(0)
+        d = polygon.distance(p)
+        if d < best_distance or (best is None and d <= max_distance):
+            best, best_distance = polygon, d
+    if best is None:
+        return None
+    cells = np.argwhere(reachable)
+    xy = occupancy.frame.to_world(cells)
+    mine = cells[shapely.contains_xy(best, xy[:, 0], xy[:, 1])]
+    if not len(mine):
+        return None
+    side = np.zeros_like(reachable)
+    side[mine[:, 0], mine[:, 1]] = True
+    return side
+
+
 def approach_point(reachable: np.ndarray, occupancy: OccupancyMap, p_end, max_distance: float, start_xy=None,
-                   stop_radius: float = 0.0) -> tuple[np.ndarray, float]:
+                   stop_radius: float = 0.0, goal_side: np.ndarray | None = None) -> tuple[np.ndarray, float]:
     """Where to stop for ``p_end``: of the reachable cells within ``stop_radius`` of it (planar), the
     one nearest ``start_xy`` along the reachable space; else the reachable cell nearest ``p_end``.
+    With ``goal_side`` (reachable cells of the goal's own region) the cells near ``p_end`` are looked
+    for there first.
 
     Returns
     -------
@@ -140,13 +171,20 @@ def approach_point(reachable: np.ndarray, occupancy: OccupancyMap, p_end, max_di
     xy = occupancy.frame.to_world(cells)
     d = np.linalg.norm(xy - p, axis=1)
     k = int(np.argmin(d))
+    if goal_side is not None:
+        own = goal_side[cells[:, 0], cells[:, 1]]
+        if own.any() and d[own].min() <= max_distance:
+            k = int(np.flatnonzero(own)[np.argmin(d[own])])
     if start_xy is not None and stop_radius > 0 and d[k] <= max_distance:
         # candidates on the goal's side of any wall: within stop_radius of p_end in the plane and
         # along the reachable space from the reachable cell nearest it
         costs = np.where(reachable, 1.0, np.inf)
         from_goal, _ = MCP_Geometric(costs, fully_connected=True).find_costs([tuple(cells[k])])
         res = occupancy.resolution
-        close = np.nonzero((d <= stop_radius) & (from_goal[cells[:, 0], cells[:, 1]] * res <= stop_radius))[0]
+        near = (d <= stop_radius) & (from_goal[cells[:, 0], cells[:, 1]] * res <= stop_radius)
+        if goal_side is not None and (near & goal_side[cells[:, 0], cells[:, 1]]).any():
+            near &= goal_side[cells[:, 0], cells[:, 1]]  # not round a jamb into the next room
+        close = np.nonzero(near)[0]
         if len(close):
             start = occupancy.frame.to_cells(np.asarray(start_xy, float)[:2])[0]
             if not (occupancy.frame.inside(start[None])[0] and reachable[tuple(start)]):
@@ -188,7 +226,7 @@ def plan_global(graph: TopoGraph, occupancy: OccupancyMap, start_xy, p_end, conf
     if reachable is None:
         reachable = reachable_mask(occupancy, start_xy, clearance, cfg.start_snap)
     approach, approach_distance = approach_point(reachable, occupancy, p_end, cfg.max_approach_distance, start_xy,
-                                                 cfg.stop_radius)
+                                                 cfg.stop_radius, goal_side(graph, occupancy, reachable, p_end))
     try:
         route = graph.shortest_route(start_xy, approach, avoid_entrances=avoid_entrances, avoid_edges=avoid_edges)
         via = "graph"
