@@ -157,6 +157,19 @@ def test_no_route_left_ends_in_an_error_report_within_the_step_limit(ring_memory
     assert result.execution["steps"] <= AgentLoopConfig().max_control_steps
 
 
+def test_a_floor_point_behind_closed_doors_is_reported_unreachable_not_approached(ring_memory):
+    _, occ, graph = ring_memory  # mapped with every door open: room b's floor was seen
+    sealed = ring_scene(close=("ab", "bc"))
+    env, agent = _agent(sealed, occ, graph)
+    result = agent.run(Instruction(p_end=(4.6, 1.5, 0.0)), Pose2D(1.0, 1.5, 0.0))  # 0.6 m behind the a-b wall
+    # the nearest place the robot can reach is 0.8 m away, on the wrong side of a wall: not "arrived"
+    assert result.outcome == "error" and result.failure == "plan_failed", result.reason
+    assert "open floor" in result.reason
+    # an object's point is approached as before (the wall's face stands in for one)
+    plan = plan_global(graph, occ, (1.0, 1.5), (3.98, 1.5, 0.5))
+    assert plan.approach_distance <= 0.75
+
+
 # -- bad input: each ends in a clear outcome, never a crash, a hang or a loop ---------------------------
 
 class _NothingQuery:

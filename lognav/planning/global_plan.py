@@ -21,7 +21,7 @@ from scipy import ndimage
 from skimage.graph import MCP_Geometric
 
 from ..errors import LognavError
-from ..memory.occupancy import OccupancyMap
+from ..memory.occupancy import FREE, OCCUPIED, OccupancyMap
 from ..memory.topology import TopoGraph, TopologyError
 from .grid import smooth_path
 
@@ -51,6 +51,10 @@ class GlobalPlanConfig:
     start_snap: float = 0.4
     """A start this close to the reachable space is snapped onto it [m] (the robot's own footprint
     can be unseen floor)."""
+    open_floor_radius: float = 0.2
+    """A goal with no observed obstacle this close (in the plane) is a place on open floor, not an
+    object: it must be reached within ``stop_radius``; farther from any reachable cell it is
+    unreachable (a closed door, a blocked corridor), not approached [m]."""
     stop_radius: float = 0.75
     """The approach point is the reachable cell within this planar distance of ``p_end`` that is
     nearest the start along the reachable space [m]: success asks 1.0 m from the object, less the
@@ -148,6 +152,18 @@ def goal_side(graph: TopoGraph, occupancy: OccupancyMap, reachable: np.ndarray, 
     return side
 
 
+def on_open_floor(occupancy: OccupancyMap, p_end, radius: float) -> bool:
+    """True if the map saw free floor at ``p_end`` and no obstacle within ``radius`` [m] of it."""
+    frame = occupancy.frame
+    cell = frame.to_cells(np.asarray(p_end, float).reshape(-1)[:2])[0]
+    if not frame.inside(cell[None])[0]:
+        return False
+    grid = occupancy.grid
+    r = int(np.ceil(radius / occupancy.resolution))
+    win = grid[max(cell[0] - r, 0):cell[0] + r + 1, max(cell[1] - r, 0):cell[1] + r + 1]
+    return bool(grid[tuple(cell)] == FREE and not (win == OCCUPIED).any())
+
+
 def approach_point(reachable: np.ndarray, occupancy: OccupancyMap, p_end, max_distance: float, start_xy=None,
                    stop_radius: float = 0.0, goal_side: np.ndarray | None = None) -> tuple[np.ndarray, float]:
     """Where to stop for ``p_end``: of the reachable cells within ``stop_radius`` of it (planar), the
@@ -227,6 +243,10 @@ def plan_global(graph: TopoGraph, occupancy: OccupancyMap, start_xy, p_end, conf
         reachable = reachable_mask(occupancy, start_xy, clearance, cfg.start_snap)
     approach, approach_distance = approach_point(reachable, occupancy, p_end, cfg.max_approach_distance, start_xy,
                                                  cfg.stop_radius, goal_side(graph, occupancy, reachable, p_end))
+    if approach_distance > cfg.stop_radius + 1e-6 and on_open_floor(occupancy, p_end, cfg.open_floor_radius):
+        raise PlanError("unreachable", f"the goal ({p_end[0]:.2f}, {p_end[1]:.2f}) m lies on open floor the robot cannot "
+                        f"reach from here: the nearest reachable place is {approach_distance:.2f} m from it "
+                        f"(more than {cfg.stop_radius} m); a door may be closed or the way blocked")
     try:
         route = graph.shortest_route(start_xy, approach, avoid_entrances=avoid_entrances, avoid_edges=avoid_edges)
         via = "graph"
