@@ -11,7 +11,7 @@ of the pinned version exists whose tags that machine accepts (``packaging.tags``
 uses). Nothing is downloaded; no second machine is needed.
 
 A pin with no such wheel but a source archive is a *source build*: allowed only where
-``SOURCE_BUILDS`` lists it (pybullet on aarch64, ~4 min on 2 cores, cached by pip), so a new
+``SOURCE_BUILDS`` lists it (llama-cpp-python everywhere, pybullet on aarch64; cached by pip), so a new
 surprise build fails the check. A pin with neither fails it.
 
 Exit status: 0 all resolve, 1 something does not, 3 the index cannot be reached (the caller
@@ -47,6 +47,10 @@ PYTHON = (3, 11)
 SOURCE_BUILDS = {
     ("pybullet", "aarch64"): "no aarch64 wheel on PyPI; pip builds it from the sdist (~4 min on 2 cores) "
                              "and keeps the wheel in its cache (`pip cache dir`/wheels)",
+    ("llama-cpp-python", "x86_64"): "no wheel on PyPI; pip builds it from the sdist (~5 min on 2 cores, "
+                                    "CMAKE_ARGS from scripts/bootstrap.sh) and caches the wheel",
+    ("llama-cpp-python", "aarch64"): "no wheel on PyPI; pip builds it from the sdist (CMAKE_ARGS from "
+                                     "scripts/bootstrap.sh) and caches the wheel",
 }
 """(package, machine) pairs known to build from source, with why."""
 

@@ -55,6 +55,8 @@ cat <<'EOF'
 #     wheel there). The project uses only RaycastingScene, which renders the same in both
 #     (tests/test_render_golden.py); 0.20.0's broken ScalableTSDFVolume is not used.
 #   * pybullet has no aarch64 wheel: pip builds it from source there (~4 min, then cached).
+#   * llama-cpp-python has no wheel at all: pip builds it from source (~5 min, then cached) with
+#     the CMAKE_ARGS scripts/bootstrap.sh sets per machine (a native x86 build segfaults).
 #   * pytest and pytest-xdist are part of the environment (`make test` runs pytest -n 2).
 EOF
 printf '%s\n' "$frozen"

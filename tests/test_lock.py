@@ -52,7 +52,8 @@ def test_every_pin_installs_on_both_machines():
     if out.returncode == 3:
         pytest.skip(out.stderr.strip())
     assert out.returncode == 0, out.stdout + out.stderr
-    assert "aarch64" in out.stdout and "source builds (pybullet)" in out.stdout
+    assert "source builds (llama_cpp_python)\naarch64" in out.stdout
+    assert "source builds (llama_cpp_python, pybullet)" in out.stdout
 
 
 def test_a_pin_missing_on_one_machine_fails_the_check(tmp_path):

@@ -157,38 +157,76 @@ class LlamaCppBackend:
     """A local GGUF model through llama-cpp-python, choosing among the allowed action names by the
     log-probability of each name as the continuation of the prompt (output constrained to them).
 
+    The prompt is evaluated once per decision; each allowed name's tokens are then scored from the
+    prompt's state (the KV cache rolled back between names), so a decision costs one prompt pass
+    plus a few tokens per action, and only the last position's logits are ever kept (a 262k-word
+    vocabulary times every prompt position would not fit).
+
     Parameters
     ----------
     model_path : path of a GGUF file
     n_threads : int
+    n_ctx : int
+        Context length [tokens]; the agent's context JSON is 1-3 k tokens. A longer prompt is a
+        model failure: the rules decide.
     """
 
     name = "llamacpp"
 
-    def __init__(self, model_path, n_threads: int = 2, fallback: RulesBackend | None = None):
+    def __init__(self, model_path, n_threads: int = 2, fallback: RulesBackend | None = None, n_ctx: int = 4096):
         try:
             import llama_cpp
         except ImportError as exc:
-            raise BackendError("the llamacpp backend needs llama-cpp-python, which is not in environment.lock "
-                               "(it builds from source, ~5 min): .venv/bin/pip install llama-cpp-python, "
-                               "or use --backend openai with a running server, or --backend rules") from exc
+            raise BackendError("the llamacpp backend needs llama-cpp-python (in environment.lock; it builds from "
+                               "source the first time, ~5 min): run `make env`, or use --backend rules") from exc
         from pathlib import Path
 
         if not Path(model_path).exists():
             raise BackendError(f"GGUF model {model_path} not found")
-        self.llm = llama_cpp.Llama(model_path=str(model_path), n_threads=n_threads, n_ctx=2048, logits_all=True, verbose=False)
+        self._llama_cpp = llama_cpp
+        self.llm = llama_cpp.Llama(model_path=str(model_path), n_threads=n_threads, n_ctx=n_ctx, verbose=False)
+        self.n_ctx = int(n_ctx)
         self.fallback = fallback or RulesBackend()
+
+    def _last_logits(self):
+        import numpy as np
+
+        ptr = self._llama_cpp.llama_get_logits(self.llm.ctx)
+        return np.ctypeslib.as_array(ptr, shape=(self.llm.n_vocab(),)).astype(np.float64)
+
+    @staticmethod
+    def _log_softmax(logits):
+        import numpy as np
+
+        m = logits.max()
+        return logits - m - np.log(np.exp(logits - m).sum())
+
+    def score_actions(self, context: dict) -> dict:
+        """{action: log-probability of its name after the prompt} for every allowed action."""
+        prompt = f"{SYSTEM_PROMPT}\nContext: {json.dumps(context)}\nAction:"
+        tokens = self.llm.tokenize(prompt.encode(), add_bos=True)
+        if len(tokens) > self.n_ctx - 16:
+            raise ActionError(f"the context is {len(tokens)} tokens, more than n_ctx={self.n_ctx} allows")
+        self.llm.reset()
+        self.llm.eval(tokens)
+        n_prompt, after_prompt = self.llm.n_tokens, self._log_softmax(self._last_logits())
+        scores = {}
+        for name in context["O"]:
+            self.llm.n_tokens = n_prompt  # roll back to the prompt (eval drops the cache beyond n_tokens)
+            logp, total = after_prompt, 0.0
+            name_tokens = self.llm.tokenize((" " + name).encode(), add_bos=False)
+            for k, t in enumerate(name_tokens):
+                total += float(logp[t])
+                if k + 1 < len(name_tokens):
+                    self.llm.eval([t])
+                    logp = self._log_softmax(self._last_logits())
+            scores[name] = total
+        return scores
 
     def decide(self, context: dict) -> Decision:
         t0 = time.perf_counter()
-        prompt = f"{SYSTEM_PROMPT}\nContext: {json.dumps(context)}\nAction:"
         try:
-            scores = {}
-            for name in context["O"]:
-                out = self.llm.create_completion(prompt + " " + name, max_tokens=1, echo=True, logprobs=1, temperature=0.0)
-                lp = out["choices"][0]["logprobs"]["token_logprobs"]
-                n_name = len(self.llm.tokenize((" " + name).encode(), add_bos=False))
-                scores[name] = float(sum(v for v in lp[-n_name - 1:-1] if v is not None))
+            scores = self.score_actions(context)
             action = validate_action(max(scores, key=scores.get), context["O"])
             return Decision(action, "model", self.name, raw=json.dumps(scores), seconds=time.perf_counter() - t0)
         except Exception as exc:  # noqa: BLE001 -- any model failure falls back to the rules, logged
@@ -198,7 +236,7 @@ class LlamaCppBackend:
 
 
 def make_backend(name: str, **kwargs):
-    """``rules``, ``openai`` (``url=...``) or ``llamacpp`` (``model_path=...``)."""
+    """``rules``, ``openai`` (``url=...``) or ``llamacpp`` (``model_path=...``, default the bundled GGUF)."""
     if name == "rules":
         return RulesBackend(kwargs.get("limits"))
     if name == "openai":
@@ -206,8 +244,10 @@ def make_backend(name: str, **kwargs):
             raise BackendError("the openai backend needs a server URL (--llm-url http://127.0.0.1:8000)")
         return OpenAIBackend(**kwargs)
     if name == "llamacpp":
-        if "model_path" not in kwargs:
-            raise BackendError("the llamacpp backend needs a GGUF file (--llm-model PATH)")
+        if kwargs.get("model_path") is None:
+            from .llm import default_gguf
+
+            kwargs["model_path"] = default_gguf()  # the environment's bundled model
         return LlamaCppBackend(**kwargs)
     raise BackendError(f"unknown backend {name!r}; expected one of rules, openai, llamacpp")
 

@@ -7,13 +7,17 @@ context. Figures per backend: agreement with the rules (overall and per status e
 of answers that were invalid and fell back to the rules, and the median latency. Beside them,
 chance: a uniform pick among the actions allowed at each point (seeded).
 
-Backends tried: ``rules`` (the reference, agreement 1 by construction), ``openai`` when
-``LOGNAV_LLM_URL`` names a running OpenAI-compatible server, ``llamacpp`` when ``LOGNAV_GGUF``
-names a GGUF file and llama-cpp-python is installed. The ones not available are listed as such.
+Backends tried: ``rules`` (the reference, agreement 1 by construction); ``llamacpp`` with the
+bundled Gemma 3 270M GGUF (:mod:`lognav.agent.llm`; ``LOGNAV_GGUF`` names another); ``openai``
+against llama-cpp-python's own server started on loopback with the same model (``LOGNAV_LLM_URL``
+names another running server instead). The model is a 270M base model standing in for the paper's
+GPT-class agent: its figures say what it does, not what a large model would. Backends that cannot
+be started are listed as such with the reason.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import time
@@ -23,6 +27,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from ..agent.backends import BackendError, LlamaCppBackend, OpenAIBackend, RulesBackend
+from ..agent.llm import LlamaServer, default_gguf
 from ..agent.loop import Instruction, NavigationAgent
 from ..encoders import load_encoder
 from ..io.cache import cache_root
@@ -55,21 +60,29 @@ def decision_points(seeds, tasks_per_house: int, seed: int, log_dir: Path) -> li
     return records
 
 
-def _backends() -> tuple[dict, dict]:
+def _backends(stack: contextlib.ExitStack) -> tuple[dict, dict]:
+    """The backends to ask: rules; llamacpp on ``LOGNAV_GGUF`` or the bundled GGUF; openai on
+    ``LOGNAV_LLM_URL`` or, when that is not set, llama-cpp-python's own server started on loopback
+    with the same model (closed by ``stack``)."""
     available, missing = {"rules": RulesBackend()}, {}
-    url = os.environ.get("LOGNAV_LLM_URL")
-    if url:
-        available["openai"] = OpenAIBackend(url, timeout=30.0, retries=1)
-    else:
-        missing["openai"] = "LOGNAV_LLM_URL is not set (no OpenAI-compatible server given)"
-    gguf = os.environ.get("LOGNAV_GGUF")
+    try:
+        gguf = os.environ.get("LOGNAV_GGUF") or str(default_gguf())
+    except BackendError as exc:
+        gguf = None
+        missing["llamacpp"] = missing["openai"] = str(exc)
     if gguf:
         try:
             available["llamacpp"] = LlamaCppBackend(gguf)
         except BackendError as exc:
             missing["llamacpp"] = str(exc)
-    else:
-        missing["llamacpp"] = "LOGNAV_GGUF is not set (no GGUF model given)"
+    url = os.environ.get("LOGNAV_LLM_URL")
+    if not url and gguf:
+        try:
+            url = stack.enter_context(LlamaServer(gguf)).url
+        except BackendError as exc:
+            missing["openai"] = str(exc)
+    if url:
+        available["openai"] = OpenAIBackend(url, timeout=60.0, retries=1)
     return available, missing
 
 
@@ -87,15 +100,18 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES[:3], tasks_per_
     figures = {"n_decision_points": len(points),
                "chance_agreement": float(np.mean([c == r for c, r in zip(chance, reference)])) if points else float("nan"),
                "chance_expected": float(np.mean([1.0 / len(p["context"]["O"]) for p in points])) if points else float("nan")}
-    available, missing = _backends()
     per_event = {}
-    for name, backend in available.items():
-        answers = [backend.decide(p["context"]) for p in tqdm(points, desc=f"agent bench: {name}")]
-        agree = [d.action == r for d, r in zip(answers, reference)]
-        figures[f"{name}_agreement"] = float(np.mean(agree)) if agree else float("nan")
-        figures[f"{name}_fallback_share"] = float(np.mean([d.fallback for d in answers])) if answers else float("nan")
-        figures[f"{name}_latency_ms_median"] = float(np.median([d.seconds for d in answers]) * 1e3) if answers else float("nan")
-        per_event[name] = {e: float(np.mean([a for a, ev in zip(agree, events) if ev == e])) for e in sorted(set(events), key=str)}
+    with contextlib.ExitStack() as stack:
+        available, missing = _backends(stack)
+        for name, backend in available.items():
+            answers = [backend.decide(p["context"]) for p in tqdm(points, desc=f"agent bench: {name}")]
+            agree = [d.action == r for d, r in zip(answers, reference)]
+            figures[f"{name}_agreement"] = float(np.mean(agree)) if agree else float("nan")
+            figures[f"{name}_fallback_share"] = float(np.mean([d.fallback for d in answers])) if answers else float("nan")
+            figures[f"{name}_latency_ms_median"] = (float(np.median([d.seconds for d in answers]) * 1e3) if answers
+                                                    else float("nan"))
+            per_event[name] = {e: float(np.mean([a for a, ev in zip(agree, events) if ev == e]))
+                               for e in sorted(set(events), key=str)}
     figures = {k: (round(v, 4) if isinstance(v, float) else v) for k, v in figures.items()}
     counts = {str(e): events.count(e) for e in sorted(set(events), key=str)}
     write_json(Path(out_dir) / "agent.json", {**figures, "per_event_agreement": per_event, "events": counts,

@@ -1,0 +1,57 @@
+"""The bundled GGUF through llama-cpp-python: the llamacpp backend, and the openai backend against
+llama-cpp-python's own OpenAI-compatible server started on loopback."""
+
+import json
+import urllib.request
+
+import pytest
+
+from lognav.agent import BackendError, OpenAIBackend, make_backend
+from lognav.agent.llm import BUNDLED_GGUF, LlamaServer, default_gguf
+from test_agent import _map_context  # small contexts of the paper's eight fields
+
+
+@pytest.fixture(scope="module")
+def gguf(tmp_path_factory):
+    return default_gguf(tmp_path_factory.mktemp("cache"))
+
+
+def test_the_bundled_model_is_assembled_once(gguf, tmp_path_factory):
+    assert gguf.name == BUNDLED_GGUF and gguf.stat().st_size > 200e6
+    with gguf.open("rb") as f:
+        assert f.read(4) == b"GGUF"
+    again = default_gguf(gguf.parents[1])  # the cached file, not a second assembly
+    assert again == gguf
+
+
+def test_llamacpp_backend_chooses_only_among_the_allowed_actions(gguf):
+    backend = make_backend("llamacpp", model_path=gguf)
+    for event, status in (("fear", {"local_replans_segment": 0}), ("planned", {})):
+        ctx = _map_context(event, **status)
+        d = backend.decide(ctx)
+        assert not d.fallback, d.errors
+        assert d.action in ctx["O"]
+        scores = json.loads(d.raw)  # one log-probability per allowed action, the best one taken
+        assert set(scores) == set(ctx["O"]) and d.action == max(scores, key=scores.get)
+
+
+def test_openai_backend_against_llama_cpp_server(gguf):
+    with LlamaServer(gguf, n_ctx=2048) as server:
+        with urllib.request.urlopen(server.url + "/v1/models", timeout=10) as resp:
+            assert json.loads(resp.read().decode())["data"], "the server lists its model"
+        ctx = _map_context("fear", local_replans_segment=0)
+        d = OpenAIBackend(server.url, timeout=120.0, retries=1).decide(ctx)
+        # a 270M base model rarely answers in the asked JSON: whatever it says is validated, and an
+        # invalid answer falls back to the rules with the reason kept
+        assert d.action in ctx["O"]
+        assert isinstance(d.raw, str), d.errors  # the server answered with a chat completion
+        if d.fallback:
+            assert d.errors and d.action == "replan_local"
+    assert server.process is None  # stopped on exit
+
+
+def test_a_missing_model_is_a_clear_error(tmp_path):
+    with pytest.raises(BackendError, match="not found"):
+        LlamaServer(tmp_path / "nothing.gguf")
+    with pytest.raises(BackendError, match="not found"):
+        make_backend("llamacpp", model_path=tmp_path / "nothing.gguf")
