@@ -5,9 +5,12 @@ from conftest import box_room_scene
 from lognav.eval.localization import (
     ABSENT_CONCEPTS,
     distance_to_instances,
+    evaluate_localization,
     goal_sets,
     localization_rate,
 )
+from lognav.memory.query import QueryResult
+from lognav.scenes.navigability import NavGrid
 from lognav.scenes.model import SceneObject
 
 
@@ -46,3 +49,16 @@ def test_choose_threshold_golden_and_bad_input():
     assert acc == 0.75 and t == pytest.approx(-0.25)
     with pytest.raises(ValueError, match="at least one"):
         choose_threshold([], [0.1])
+
+
+class _NothingFound:
+    def text(self, goal):
+        return QueryResult(False, np.zeros(3), 0.0, np.zeros(0), f"{goal!r}: not found")
+
+
+def test_a_house_without_goals_has_no_rate_not_nan():
+    empty = box_room_scene(4.0, 3.0, [])
+    result = evaluate_localization(empty, _NothingFound(), NavGrid(empty), seed=0)
+    for task in ("objectnav", "instancenav_text", "instancenav_image"):
+        assert result[task]["n"] == 0 and result[task]["rate"] is None
+    assert result["absent"]["rate"] == 1.0

@@ -128,7 +128,9 @@ def evaluate_localization(scene: Scene, query, grid, seed: int = 0) -> dict:
             records.append({"goal": goal if isinstance(goal, str) else f"image of instance {ids[0]}",
                             "instance_ids": ids, "distance_m": round(d, 3), "confidence": round(result.confidence, 4),
                             "margin": round(float(result.margin), 4), "found": bool(result.found), "correct": bool(d <= LOCALIZATION_DISTANCE)})
-        out[task] = {"rate": localization_rate([r["distance_m"] for r in records]) if records else float("nan"),
+        # a house with no goal of a task has no rate for it (None, JSON null), not NaN: pooled
+        # figures count its goals (none), they do not average its rate
+        out[task] = {"rate": localization_rate([r["distance_m"] for r in records]) if records else None,
                      "n": len(records), "records": records}
     absent = [query.text(c) for c in ABSENT_CONCEPTS]
     out["absent"] = {"rate": float(np.mean([not r.found for r in absent])), "n": len(absent),
