@@ -17,5 +17,10 @@ class SceneFormatError(SceneError):
         super().__init__(f"{path}: field {field!r}: {problem}")
 
 
+class SceneWarning(UserWarning):
+    """A scene that can be used but probably not as its author meant (rooms that do not touch, a door
+    hole that could not be cut, a navigable floor in pieces); the message names what and where."""
+
+
 class PoseError(LognavError, ValueError):
     """A robot or camera pose that is not usable in the scene (inside an obstacle, outside the house)."""

@@ -82,3 +82,17 @@ def test_sampled_positions_are_traversable_and_seeded(l_grid):
     assert np.array_equal(a, b)
     assert all(l_grid.is_traversable(p) for p in a)
     assert l_grid.navigable_area == pytest.approx(l_grid.largest_component.sum() * 0.05**2)
+
+
+def test_a_floor_in_pieces_is_warned_about_naming_the_rooms():
+    import warnings
+
+    from lognav.errors import SceneWarning
+    from test_navigation import ring_scene  # three rooms, a-b, a-c and b-c doors
+
+    sealed = ring_scene(close=("ab", "bc"))  # room b has no door left
+    with pytest.warns(SceneWarning, match=r"falls apart into 2 pieces with rooms \(a, c \| b\)"):
+        NavGrid(sealed)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SceneWarning)
+        NavGrid(ring_scene())  # one piece: silent

@@ -5,12 +5,14 @@ from __future__ import annotations
 import copy
 import json
 import math
+import warnings
 
 import numpy as np
 import pytest
 from shapely.geometry import Point, Polygon
 
-from lognav.errors import SceneFormatError
+from lognav.errors import SceneFormatError, SceneWarning
+from lognav.scenes.navigability import NavGrid
 from lognav.scenes.model import Scene
 from lognav.scenes.palette import PALETTE
 from lognav.scenes.procthor import (
@@ -460,3 +462,38 @@ def test_synthetic_extra_room_types_and_front_door(tmp_path):
     broken["doors"][0]["room1"] = "room|42"
     path.write_text(json.dumps(broken))
     assert load_procthor(path).doors[0].rooms == ("room|1", None)
+
+
+@pytest.mark.parametrize("gap", [0.1, 0.5])
+def test_rooms_drawn_apart_and_an_uncut_hole_are_reported_and_the_floor_is_joined(tmp_path, gap):
+    """Room 2 drawn 0.1 m to the right (a wall's thickness between the floor polygons, as some floor
+    plans are drawn): the door's hole is cut into both rooms' walls, the rooms are reported as not
+    touching, and the navigable floor joins them through the door. 0.5 m apart, the hole in room 2's
+    wall cannot be cut: a warning names the door."""
+    data = _synthetic_house()
+    for room in data["rooms"][1:]:
+        for p in room["floorPolygon"]:
+            p["x"] += gap
+    for w in data["walls"]:
+        if w["roomId"] == "room|2":
+            for p in w["polygon"]:
+                p["x"] += gap
+    path = tmp_path / "apart.json"
+    path.write_text(json.dumps(data))
+    with pytest.warns(SceneWarning) as caught:
+        scene = load_procthor(path)
+    messages = [str(w.message) for w in caught]
+    assert any("do not touch" in m and "room|1" in m and "room|2" in m for m in messages)
+    uncut = [m for m in messages if "could not be cut" in m and "door|1|2" in m]
+    assert len(uncut) == (gap > 0.3)
+    assert len(scene.metadata["warnings"]) == 1 + (gap > 0.3)
+    if gap > 0.3:
+        return
+    (door,) = scene.doors
+    assert sum(len(w.holes) for w in scene.walls) == 2  # both rooms' walls
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SceneWarning)  # one piece: no warning about the floor
+        grid = NavGrid(scene)
+    a = grid.to_cell((2.0, 2.0))
+    b = grid.to_cell((6.0 + gap, 2.0))
+    assert grid.largest_component[a] and grid.largest_component[b]

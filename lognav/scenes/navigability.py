@@ -28,10 +28,13 @@ from scipy import ndimage
 
 from ..categories import STRUCTURE_CLASSES
 from ..embodiment import EMBODIMENT
-from ..errors import PoseError, SceneError
+from ..errors import PoseError, SceneError, SceneWarning
 from ..grid import GridFrame
 from .geometry import LabelledMesh, scene_mesh
 from .model import Scene
+
+DOOR_PASSAGE_DEPTH = 0.5
+"""Floor added through each door between two rooms, across its wall line [m] (:meth:`NavGrid._door_passages`)."""
 
 # One direction of each undirected move: 4 unit/diagonal moves and 4 knight moves.
 _HALF_OFFSETS = ((0, 1), (1, 0), (1, 1), (1, -1), (1, 2), (2, 1), (2, -1), (1, -2))
@@ -79,6 +82,7 @@ class NavGrid:
                                                          (hi[0] - lo[0] + 2 * margin) / self.resolution))
         self.inside = self._rasterize_rooms()
         self.obstacle = self._rasterize_obstacles()
+        self.inside |= self._door_passages()
         free = self.inside & ~self.obstacle
         clearance = ndimage.distance_transform_edt(free) * self.resolution
         self.clearance = clearance
@@ -90,6 +94,7 @@ class NavGrid:
                 f"scene {scene.name!r} has no navigable area for an agent of radius {self.agent.radius} m "
                 "(rooms too small or filled by obstacles)"
             )
+        self._warn_if_in_pieces()
 
     # -- frames ---------------------------------------------------------------------------------
     @property
@@ -120,14 +125,68 @@ class NavGrid:
 
     # -- rasterisation --------------------------------------------------------------------------
     def _rasterize_rooms(self) -> np.ndarray:
+        inside = np.zeros(self.shape, bool)
+        for _, mask in self._room_masks():
+            inside |= mask
+        return inside
+
+    def _room_masks(self):
         from skimage.draw import polygon as fill_polygon
 
-        inside = np.zeros(self.shape, bool)
         for room in self.scene.rooms:
+            mask = np.zeros(self.shape, bool)
             rc = self.frame.to_fractional(room.polygon)
             rr, cc = fill_polygon(rc[:, 1], rc[:, 0], self.shape)
-            inside[rr, cc] = True
-        return inside
+            mask[rr, cc] = True
+            yield room, mask
+
+    def _door_passages(self) -> np.ndarray:
+        """(rows, cols) bool: floor through each door between two rooms, ``DOOR_PASSAGE_DEPTH`` deep
+        across its wall line: rooms drawn with a gap between them (a wall's thickness, as some floor
+        plans are) are joined where their doors are, and nowhere else."""
+        from skimage.draw import polygon as fill_polygon
+
+        passages = np.zeros(self.shape, bool)
+        for door in self.scene.doors:
+            if sum(r is not None for r in door.rooms) < 2:
+                continue  # a door to the outside adds no floor
+            u = np.array([np.cos(door.yaw), np.sin(door.yaw)])
+            n = np.array([-u[1], u[0]])
+            half_w, half_d = door.width / 2, DOOR_PASSAGE_DEPTH / 2
+            corners = np.array([door.position[:2] + su * half_w * u + sn * half_d * n
+                                for su, sn in ((-1, -1), (1, -1), (1, 1), (-1, 1))])
+            rc = self.frame.to_fractional(corners)
+            rr, cc = fill_polygon(rc[:, 1], rc[:, 0], self.shape)
+            passages[rr, cc] = True
+        return passages
+
+    def _warn_if_in_pieces(self) -> None:
+        """Warn (:class:`~lognav.errors.SceneWarning`) when the rooms' navigable floor is not one piece."""
+        import warnings
+
+        labels, n = ndimage.label(self.traversable, structure=np.ones((3, 3)))
+        if n <= 1:
+            return
+        # each room belongs to the piece holding most of its floor (pockets behind furniture are not rooms)
+        pieces: dict[int, list[str]] = {}
+        no_floor = []
+        for room, mask in self._room_masks():
+            counts = np.bincount(labels[mask & self.traversable], minlength=n + 1)
+            counts[0] = 0
+            if not counts.any():
+                no_floor.append(room.room_id)
+                continue
+            pieces.setdefault(int(np.argmax(counts)), []).append(room.room_id)
+        groups = sorted((tuple(sorted(v)) for v in pieces.values()), key=lambda g: (-len(g), g))
+        if len(groups) > 1:
+            listed = " | ".join(", ".join(g) for g in groups)
+            warnings.warn(SceneWarning(
+                f"scene {self.scene.name!r}: the navigable floor falls apart into {len(groups)} pieces with rooms "
+                f"({listed}); the agent cannot go from one to another. Check for rooms that do not touch, doors "
+                "missing from the walls between them, or furniture blocking a door"), stacklevel=3)
+        if no_floor:
+            warnings.warn(SceneWarning(f"scene {self.scene.name!r}: rooms {', '.join(no_floor)} have no floor the "
+                                       f"agent (radius {self.agent.radius} m) can stand on"), stacklevel=3)
 
     def _rasterize_obstacles(self) -> np.ndarray:
         import open3d as o3d

@@ -50,7 +50,7 @@ from shapely.geometry.polygon import orient
 from shapely.ops import nearest_points
 
 from ..categories import ROOM_TYPES
-from ..errors import SceneFormatError
+from ..errors import SceneFormatError, SceneWarning
 from ..grid import wrap_angle
 from .model import Door, Room, Scene, SceneObject, Wall
 from .palette import draw_color
@@ -76,6 +76,9 @@ SAME_WALL_TOL = 0.01
 """Two wall copies are the same wall when both end points agree within this distance [m]."""
 
 HOLE_ON_WALL_TOL = 0.05
+MAX_WALL_GAP = 0.3
+"""A door's hole is also cut into its second room's wall (``wall1``) when that wall runs this close
+to wall0's line [m] (floor plans drawn with a wall's thickness between the rooms); farther, a warning."""
 """How far [m] a door opening may run past its wall's ends before the file counts as malformed."""
 
 FLOOR_SNAP = 0.05
@@ -657,8 +660,17 @@ class _ProcthorImport:
         self.windows: list[dict] = []
         self.objects: list[SceneObject] = []
         self.skipped: Counter = Counter()
+        self.warnings: list[str] = []
         self.stats: Counter = Counter()
         self._usable: dict[str, object] = {}
+
+    def _warn(self, message: str) -> None:
+        """Something imported that is probably not what the file meant: kept in ``metadata["warnings"]``
+        and raised as a :class:`~lognav.errors.SceneWarning`."""
+        import warnings
+
+        self.warnings.append(message)
+        warnings.warn(SceneWarning(f"{self.source}: {message}"), stacklevel=4)
 
     def scene(self) -> Scene:
         self._rooms()
@@ -677,6 +689,7 @@ class _ProcthorImport:
             "objects_adjusted": int(self.stats["adjusted"]),
             "objects_unfitted": int(self.stats["unfitted"]),
             "frame": "world (x, y, z) = THOR (x, z, y); yaw = -radians(THOR rotation.y)",
+            "warnings": self.warnings,
         }
         agent = _agent_start(self.data)
         if agent is not None:
@@ -782,13 +795,14 @@ class _ProcthorImport:
         walls_hit = [alias[wall0]] + ([alias[wall1]] if wall1 is not None and alias[wall1] != alias[wall0] else [])
         return a, b, min(ys), max(ys), walls_hit
 
-    def _project(self, k: int, a, b):
-        """(along_start, along_end) of world points a, b on kept wall k, or None when off it."""
+    def _project(self, k: int, a, b, across: float = 2 * SAME_WALL_TOL):
+        """(along_start, along_end) of world points a, b on kept wall k, or None when they lie more
+        than ``across`` [m] off its line (copies agree within SAME_WALL_TOL at each end, hence twice
+        that by default)."""
         w = self.walls[k]
         u = (w.end - w.start) / w.length
         n = np.array([-u[1], u[0]])
-        # copies agree within SAME_WALL_TOL at each end, so allow twice that across the wall
-        if max(abs(np.dot(a - w.start, n)), abs(np.dot(b - w.start, n))) > 2 * SAME_WALL_TOL:
+        if max(abs(np.dot(a - w.start, n)), abs(np.dot(b - w.start, n))) > across:
             return None
         s, e = sorted((float(np.dot(a - w.start, u)), float(np.dot(b - w.start, u))))
         return max(0.0, s), min(w.length, e)
@@ -803,16 +817,31 @@ class _ProcthorImport:
             room0 = rd.get(raw, "room0", f, str)
             room1 = rd.get(raw, "room1", f, str, default=None)
             a, b, bottom, top, hit = self._opening(raw, f)
-            for k in hit:
-                span = self._project(k, a, b)
+            for j, k in enumerate(hit):
+                # the second room's wall may be drawn apart from the first (a floor plan with a wall's
+                # thickness between rooms): cut it too while it is parallel and within MAX_WALL_GAP
+                span = self._project(k, a, b, 2 * SAME_WALL_TOL if j == 0 else MAX_WALL_GAP)
                 if span is not None:
                     self.walls[k].holes.append((span[0], span[1], bottom, top))
+                else:
+                    w = self.walls[k]
+                    u = (w.end - w.start) / w.length
+                    off = abs(float(np.dot((a + b) / 2 - w.start, np.array([-u[1], u[0]]))))
+                    self._warn(f"{f} ({door_id!r}): its hole could not be cut into wall {w.wall_id!r}, which lies "
+                               f"{off:.3f} m from wall0's line (more than {MAX_WALL_GAP} m) or not along it: that "
+                               "wall may block the door; give both rooms' copies of the wall the same line")
             k = hit[0]
             w = self.walls[k]
             u = (w.end - w.start) / w.length
             s, e = self._project(k, a, b)
             r0 = room0 if room0 in self.room_polys else None
             r1 = room1 if (room1 in self.room_polys and room1 != room0) else None
+            if r0 is not None and r1 is not None:
+                gap = self.room_polys[r0].distance(self.room_polys[r1])
+                if gap > SAME_WALL_TOL:
+                    self._warn(f"{f} ({door_id!r}): rooms {r0!r} and {r1!r} do not touch ({gap:.3f} m apart): the "
+                               "navigable floor joins them through this door only, and the rendered floor has a "
+                               "gap there; draw the floor polygons up to the wall's centre line")
             self.doors.append(Door(door_id=door_id, position=w.start + u * (s + e) / 2,
                                    width=float(np.linalg.norm(b - a)), yaw=math.atan2(u[1], u[0]), rooms=(r0, r1),
                                    wall_id=w.wall_id, height=top))
