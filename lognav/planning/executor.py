@@ -238,7 +238,8 @@ class Executor:
             return target, float(np.linalg.norm(target - here)) <= cfg.waypoint_tolerance
         centre, normal, width = door
         depth = float(np.dot(here - centre, normal))
-        lateral = abs(float(np.cross(normal, here - centre)))
+        offset = here - centre
+        lateral = abs(float(normal[0] * offset[1] - normal[1] * offset[0]))  # along the wall line
         if depth >= cfg.exit_depth - 0.05 and lateral <= width / 2:
             return target, True  # through the gap (not merely beyond the wall line elsewhere)
         if not self._through_door and np.linalg.norm(centre - here) <= cfg.entrance_tolerance:
