@@ -170,6 +170,28 @@ def test_a_floor_point_behind_closed_doors_is_reported_unreachable_not_approache
     assert plan.approach_distance <= 0.75
 
 
+def test_objectnav_goes_to_the_nearest_of_equally_good_instances(ring_memory):
+    from lognav.encoders.text import text_tower
+    from lognav.memory.query import GoalQuery
+    from test_query import Bundle, FixedField
+
+    scene, occ, graph = ring_memory
+    text = text_tower()
+    rng = np.random.default_rng(0)
+    far, near = (2.0, 1.5, 0.4), (7.0, 1.5, 0.4)  # a chair in room a, one in room b
+    points = np.concatenate([rng.normal(far, 0.05, (100, 3)), rng.normal(near, 0.05, (100, 3))]).astype(np.float32)
+    emb = np.repeat(text.encode_text(["a chair"]), 200, axis=0).astype(np.float32)
+    query = GoalQuery(Bundle(points, FixedField({"semantic": emb, "vision": emb})), text)
+    assert np.linalg.norm(query.text("chair").p_end[:2] - far[:2]) < 0.3  # the tie goes to room a's chair
+    env = Env(scene, CameraConfig(width=160, height=120))
+    agent = NavigationAgent(env, graph, occ, query=query, executor=ExecutorConfig(planner="grid"))
+    start = Pose2D(5.5, 1.0, 0.0)
+    some = agent.run(Instruction(text="chair", any_instance=True), start)
+    assert some.outcome == "arrived" and np.linalg.norm(np.asarray(some.p_end[:2]) - near[:2]) < 0.3
+    that = agent.run(Instruction(text="chair"), start)  # InstanceNav semantics: the best-scoring one
+    assert np.linalg.norm(np.asarray(that.p_end[:2]) - far[:2]) < 0.3
+
+
 # -- bad input: each ends in a clear outcome, never a crash, a hang or a loop ---------------------------
 
 class _NothingQuery:
