@@ -90,9 +90,13 @@ def test_a_floor_in_pieces_is_warned_about_naming_the_rooms():
     from lognav.errors import SceneWarning
     from test_navigation import ring_scene  # three rooms, a-b, a-c and b-c doors
 
-    sealed = ring_scene(close=("ab", "bc"))  # room b has no door left
-    with pytest.warns(SceneWarning, match=r"falls apart into 2 pieces with rooms \(a, c \| b\)"):
-        NavGrid(sealed)
-    with warnings.catch_warnings():
-        warnings.simplefilter("error", SceneWarning)
-        NavGrid(ring_scene())  # one piece: silent
+    def scene_warnings(scene):
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            NavGrid(scene)
+        return [str(w.message) for w in caught if issubclass(w.category, SceneWarning)]
+
+    sealed = scene_warnings(ring_scene(close=("ab", "bc")))  # room b has no door left
+    assert len(sealed) == 1
+    assert "falls apart into 2 pieces with rooms (a, c | b)" in sealed[0]
+    assert scene_warnings(ring_scene()) == []  # one piece: silent

@@ -49,8 +49,6 @@ def text_alternatives(query, result, goal: str, config: AlternativesConfig | Non
         return np.zeros((0, 3))
     scores = np.asarray(result.scores)
     goal_vector = np.asarray(query.encoder.encode_text([goal])[0], np.float32)
-    captions = np.asarray(query.encoder.encode_text(list(query.reference_captions)), np.float32)
-    paraphrase = captions @ goal_vector >= query.config.paraphrase_similarity
     best = int(np.argmax(scores))  # the query's own p_end (ties broken as it breaks them)
     order = np.argsort(-scores, kind="stable")
     order = order[(scores[order] >= scores[best] - cfg.gap) & (order != best)]
@@ -60,10 +58,8 @@ def text_alternatives(query, result, goal: str, config: AlternativesConfig | Non
         if np.min(np.linalg.norm(points[kept] - points[i], axis=1)) < cfg.separation:
             continue
         kept.append(int(i))  # a peak of its own, whatever its margin: its neighbours are its object
-        reference = query.reference_scores(int(i))
-        reference[paraphrase] = -np.inf
-        margin = float(scores[i] - reference.max()) if np.isfinite(reference.max()) else np.inf
-        if margin >= query.config.min_margin:
+        _, competitor = query.best_competitor(int(i), goal_vector)
+        if scores[i] - competitor >= query.config.min_margin:  # the query's own not-found rule
             out.append(points[i].astype(float))
             if len(out) >= cfg.max_alternatives:
                 break

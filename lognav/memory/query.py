@@ -145,6 +145,15 @@ class GoalQuery:
             norm += w
         return total / max(norm, 1e-9)
 
+    def best_competitor(self, index: int, goal_vector: np.ndarray) -> tuple[int | None, float]:
+        """(caption index, smoothed score) of the best reference caption at point ``index`` of P* that
+        is not a paraphrase of the goal (text embedding ``goal_vector``); (None, -inf) if all are.
+        A text goal's margin there is its own score minus this one (the not-found rule)."""
+        reference = self.reference_scores(index)
+        reference[self._reference @ goal_vector >= self.config.paraphrase_similarity] = -np.inf
+        k = int(np.argmax(reference))
+        return (k, float(reference[k])) if np.isfinite(reference[k]) else (None, float("-inf"))
+
     def text(self, goal: str) -> QueryResult:
         """A text goal ("chair", "the chair in the dining room")."""
         if not goal or not goal.strip():
@@ -152,14 +161,11 @@ class GoalQuery:
         e = self.encoder.encode_text([goal])[0]
         vectors = {"semantic": e, "vision": e, "region": e}
         result = self._result(self._score(vectors, self.config.text_weights), self.config.min_confidence, repr(goal))
-        best = int(np.argmax(result.scores))
-        reference = self.reference_scores(best)
-        reference[self._reference @ e >= self.config.paraphrase_similarity] = -np.inf
-        k = int(np.argmax(reference))
-        if not np.isfinite(reference[k]):  # every caption paraphrases the goal
+        k, competitor = self.best_competitor(int(np.argmax(result.scores)), e)
+        if k is None:  # every caption paraphrases the goal
             result.margin = float("inf")
             return result
-        result.margin = float(result.confidence - reference[k])
+        result.margin = float(result.confidence - competitor)
         if result.found and result.margin < self.config.min_margin:
             result.found = False
             result.message = (f"{goal!r}: not found (its best point is better explained by "

@@ -31,7 +31,7 @@ from ..memory.occupancy import OCCUPIED, OccupancyMap
 from ..memory.topology import TopoGraph
 from ..sim.env import Env, Look, MoveTo, SetHeading, StepResult
 from .global_plan import GlobalPlan, GlobalPlanConfig, PlanError, plan_global, reachable_mask
-from .grid import planning_mask, smooth_path
+from .grid import disk, planning_mask, smooth_path, stamp
 from .local_planner import LocalPlanner, densify, robot_to_world, world_to_robot
 
 TROUBLES = ("fear", "collision", "no_progress", "segment_timeout", "revisit")
@@ -167,12 +167,7 @@ class Executor:
 
     def plan_to(self, p_end) -> GlobalPlan:
         """A fresh global plan from the current position to ``p_end``, avoiding what was found blocked."""
-        self.p_end = np.asarray(p_end, float)
-        self.plan = plan_global(self.graph, self.occupancy, self.pose.xy, self.p_end, self.plan_config,
-                                avoid_entrances=self.blocked_entrances, avoid_edges=self.blocked_edges)
-        self.segment = 0
-        self._reset_segment()
-        return self.plan
+        return self.plan_to_nearest(np.asarray(p_end, float)[None])
 
     def plan_to_nearest(self, goals) -> GlobalPlan:
         """A fresh plan to whichever of the goal points ``goals`` ((k, 3) or (k, 2), world frame [m])
@@ -369,14 +364,9 @@ class Executor:
         d = np.asarray(towards, float) - self.pose.xy
         n = float(np.linalg.norm(d))
         u = d / n if n > 1e-6 else np.array([np.cos(self.pose.yaw), np.sin(self.pose.yaw)])
-        centre = self.pose.xy + u * (self.config.bump_radius + occ.resolution)
-        r = self.config.bump_radius
-        xs, ys = np.meshgrid(np.arange(-r, r + 1e-9, occ.resolution), np.arange(-r, r + 1e-9, occ.resolution))
-        pts = centre + np.c_[xs.ravel(), ys.ravel()][(xs.ravel() ** 2 + ys.ravel() ** 2) <= r * r]
-        cells = occ.frame.to_cells(pts)
-        cells = cells[occ.frame.inside(cells)]
+        centre = occ.frame.to_cells(self.pose.xy + u * (self.config.bump_radius + occ.resolution))[0]
+        self.forbidden |= stamp(self.forbidden, centre, disk(self.config.bump_radius / occ.resolution))
         robot = occ.frame.to_cells(self.pose.xy)[0]
-        self.forbidden[cells[:, 0], cells[:, 1]] = True
         self.forbidden[tuple(robot)] = False  # where it stands stays its own
 
     def _trouble(self, kind: str, detail: str = "") -> Status:
