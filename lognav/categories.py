@@ -24,7 +24,37 @@ CATEGORY_OFFSET = 10
 ROOM_TYPES: tuple[str, ...] = (
     "bedroom", "bathroom", "kitchen", "living room", "dining room", "office", "hallway",
 )
-"""Room types of the procedural houses (MP3D-like); ProcTHOR uses a subset."""
+"""Room types the image tower's captions know ("a chair in the kitchen") and the graph's room typing
+predicts: the old procedural houses' seven. A room of another region type is an object's room the
+tower was not trained on (its crops carry no room label) until the tower is retrained on
+:data:`REGION_TYPES`."""
+
+REGION_TYPES: tuple[str, ...] = ROOM_TYPES + (
+    "toilet", "closet", "entryway", "family room", "garage", "laundry room", "utility room", "porch",
+    "balcony", "stairs", "library", "tv room", "gym", "other room",
+)
+"""Room types a scene may use: Matterport3D's region categories that occur in homes (Chang et al.
+2017, the ``region_segmentations`` labels; "entryway/foyer/lobby" is ``entryway``,
+"familyroom/lounge" ``family room``, "laundryroom/mudroom" ``laundry room``,
+"utilityroom/toolroom" ``utility room``, "porch/terrace/deck" ``porch``, "workout/gym/exercise"
+``gym``, "tv" ``tv room``). :data:`ROOM_TYPES` is its first part."""
+
+REGION_ALIASES: dict[str, str] = {
+    "bath": "bathroom", "restroom": "bathroom", "wc": "toilet", "powder room": "toilet", "lavatory": "toilet",
+    "walk in closet": "closet", "wardrobe": "closet", "pantry": "closet", "storage": "closet",
+    "storage room": "closet", "foyer": "entryway", "lobby": "entryway", "entry": "entryway",
+    "entrance": "entryway", "mudroom": "laundry room", "laundry": "laundry room", "laundryroom": "laundry room",
+    "utility": "utility room", "utilityroom": "utility room", "toolroom": "utility room", "boiler room": "utility room",
+    "lounge": "family room", "familyroom": "family room", "den": "family room", "terrace": "porch",
+    "deck": "porch", "patio": "porch", "veranda": "porch", "staircase": "stairs", "stairwell": "stairs",
+    "study": "office", "workroom": "office", "corridor": "hallway", "hall": "hallway", "passage": "hallway",
+    "dining": "dining room", "diningroom": "dining room", "livingroom": "living room", "sitting room": "living room",
+    "bed room": "bedroom", "guest room": "bedroom", "nursery": "bedroom", "workout": "gym", "exercise": "gym",
+    "game room": "family room", "recreation": "family room", "media room": "tv room", "tv": "tv room",
+    "other": "other room", "room": "other room",
+}
+"""Other names of region types (as floor plans and MP3D's compound labels write them) ->
+:data:`REGION_TYPES` (:func:`region_type`)."""
 
 
 class UnknownCategoryError(ValueError):
@@ -50,8 +80,45 @@ def check_goal_category(name: str) -> str:
 
 
 def check_room_type(name: str) -> str:
-    """Return ``name`` if it is a known room type."""
-    return _check(name, ROOM_TYPES, "room type")
+    """Return ``name`` if it is a region type a scene may use (:data:`REGION_TYPES`)."""
+    return _check(name, REGION_TYPES, "room type")
+
+
+def region_type(name: str) -> str:
+    """The :data:`REGION_TYPES` entry a floor plan's room label means.
+
+    Case, ``_``, ``-`` and ``/`` are ignored and MP3D's compound labels ("laundryroom/mudroom")
+    and common other names ("pantry", "foyer", "den") are mapped (:data:`REGION_ALIASES`).
+
+    Raises
+    ------
+    UnknownCategoryError
+        If the label names no region type; the message lists the accepted names.
+    """
+    import re
+
+    key = re.sub(r"[\s_\-]+", " ", str(name).strip().lower())
+    for part in [key] + key.split("/"):
+        part = part.strip()
+        if part in REGION_TYPES:
+            return part
+        if part in REGION_ALIASES:
+            return REGION_ALIASES[part]
+        squashed = part.replace(" ", "")
+        for t in REGION_TYPES:
+            if t.replace(" ", "") == squashed:
+                return t
+    raise UnknownCategoryError(
+        f"unknown room type {name!r}; expected one of {', '.join(repr(v) for v in REGION_TYPES)} "
+        f"or another name of one ({', '.join(repr(v) for v in sorted(REGION_ALIASES))})"
+    )
+
+
+def caption_room_type(region: str) -> str | None:
+    """The :data:`ROOM_TYPES` entry the image tower's captions use for ``region`` (``None``: the
+    tower has no caption for it). Only exact members map: a closet is not called a bedroom."""
+    check_room_type(region)
+    return region if region in ROOM_TYPES else None
 
 
 def semantic_id(category: str) -> int:

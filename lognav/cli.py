@@ -14,7 +14,9 @@ Sub-commands::
                                       one task end to end: decision log, top-down PNG, meshcat replay
     lognav train planner              train the local planner (data/local_planner.pt)
 
-SCENE is a lognav scene JSON, ``procedural:SEED`` or ``procthor:FILE`` (a ProcTHOR house JSON).
+SCENE is a lognav scene JSON, ``procedural:SEED`` (the original generator, rooms in rows),
+``homes:SEED`` (realistic homes: closets, en-suites, open plan) or ``procthor:FILE`` (a ProcTHOR
+house JSON).
 """
 
 from __future__ import annotations
@@ -62,10 +64,10 @@ def _bench(args) -> int:
 
 
 def _scene_generate(args) -> int:
+    from .scenes.generators import generate
     from .scenes.mesh_io import export_mesh
-    from .scenes.procedural import generate_house
 
-    scene = generate_house(args.seed, n_rooms=args.rooms)
+    scene = generate(args.seed, args.generator, n_rooms=args.rooms)
     scene.save(args.out)
     if args.mesh:
         export_mesh(scene, args.mesh)
@@ -94,16 +96,18 @@ def _episodes(args) -> int:
 
 
 def _load_scene(spec: str):
-    """A scene from a lognav scene JSON, ``procedural:SEED`` or ``procthor:FILE``."""
+    """A scene from a lognav scene JSON, ``procedural:SEED``, ``homes:SEED`` or ``procthor:FILE``."""
     from .errors import SceneError
+    from .scenes.generators import GENERATORS, SPEC_PREFIX, generate
 
-    if spec.startswith("procedural:"):
-        from .scenes.procedural import generate_house
-
-        try:
-            return generate_house(int(spec.split(":", 1)[1]))
-        except ValueError:
-            raise SceneError(f"{spec!r}: procedural:SEED needs an integer seed, e.g. procedural:10000") from None
+    for name in GENERATORS:
+        prefix = SPEC_PREFIX[name] + ":"
+        if spec.startswith(prefix):
+            try:
+                seed = int(spec.split(":", 1)[1])
+            except ValueError:
+                raise SceneError(f"{spec!r}: {prefix}SEED needs an integer seed, e.g. {prefix}10000") from None
+            return generate(seed, name)
     if spec.startswith("procthor:"):
         from .scenes.procthor import load_procthor
 
@@ -111,7 +115,8 @@ def _load_scene(spec: str):
     from .scenes.model import Scene
 
     if not Path(spec).exists():
-        raise SceneError(f"scene {spec!r} not found: give a lognav scene JSON, procedural:SEED or procthor:FILE")
+        raise SceneError(f"scene {spec!r} not found: give a lognav scene JSON, procedural:SEED, homes:SEED "
+                         "or procthor:FILE")
     return Scene.load(spec)
 
 
@@ -243,6 +248,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("seed", type=int)
     p.add_argument("out")
     p.add_argument("--rooms", type=int, default=None)
+    p.add_argument("--generator", choices=["rows", "homes"], default="rows",
+                   help="rows: the original generator (rooms in rows along a hallway); homes: realistic homes")
     p.add_argument("--mesh", default=None, help="also export a labelled mesh (.glb or .ply)")
     p.set_defaults(func=_scene_generate)
     p = scene.add_parser("procthor", help="import a ProcTHOR house JSON")
@@ -259,7 +266,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_episodes)
 
     p = sub.add_parser("map", help="explore a house and build its scene memory")
-    p.add_argument("scene", help="scene JSON, procedural:SEED or procthor:FILE")
+    p.add_argument("scene", help="scene JSON, procedural:SEED, homes:SEED or procthor:FILE")
     p.add_argument("-o", "--output", required=True, help="the map bundle to write (.lognav)")
     p.set_defaults(func=_map)
 
@@ -270,7 +277,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_query)
 
     p = sub.add_parser("navigate", help="one navigation task end to end")
-    p.add_argument("scene", help="scene JSON, procedural:SEED or procthor:FILE")
+    p.add_argument("scene", help="scene JSON, procedural:SEED, homes:SEED or procthor:FILE")
     p.add_argument("goal", nargs="?", default="", help="text goal")
     p.add_argument("--image", default=None, help="an image of the goal object instead of text")
     p.add_argument("--backend", choices=["rules", "llamacpp", "openai"], default="rules")

@@ -30,6 +30,7 @@ from .planning.global_plan import GlobalPlanConfig
 from .planning.local_planner import LocalPlannerConfig
 from .planning.train_local import LocalTrainConfig
 from .scenes.navigability import AgentConfig
+from .scenes.homes import HomeConfig
 from .scenes.procedural import HouseConfig
 from .sim.camera import CameraConfig
 from .sim.physics import PhysicsConfig
@@ -67,6 +68,7 @@ DEFAULTS = {
     "physics": PhysicsConfig(),
     "agent": AgentConfig(),
     "house": HouseConfig(),
+    "home": HomeConfig(),
     "camera": CameraConfig(),
     "exploration": ExplorationConfig(),
     "occupancy": OccupancyConfig(),
@@ -84,7 +86,7 @@ DEFAULTS = {
 another (``MappingConfig.field`` is a :class:`FieldConfig`, ``MappingConfig.occupancy`` an
 :class:`OccupancyConfig` or None for the recording's own)."""
 
-CONFIG_TYPES = (Embodiment, AgentConfig, HouseConfig, CameraConfig, ExplorationConfig, OccupancyConfig, RoomSegConfig,
+CONFIG_TYPES = (Embodiment, AgentConfig, HouseConfig, HomeConfig, CameraConfig, ExplorationConfig, OccupancyConfig, RoomSegConfig,
                 TopologyConfig, MappingConfig, FieldConfig, QueryConfig, AlternativesConfig, CropConfig, TowerConfig, TrainConfig,
                 GlobalPlanConfig, LocalPlannerConfig, LocalTrainConfig, ClassicalPlannerConfig, ExecutorConfig,
                 AgentLoopConfig, RunnerConfig, PhysicsConfig)

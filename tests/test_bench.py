@@ -30,6 +30,8 @@ def test_query_bench_tune_split_chooses_a_threshold(cache, tmp_path):
         assert 0.0 <= figures[f"{task}_localization_rate"] <= 1.0
     assert np.isfinite(figures["chosen_min_margin"]) and 0.5 <= written["chosen"]["balanced_accuracy"] <= 1.0
     assert written["field_training"][f"procedural_{HOUSE}"]["steps"] == 80
+    by_category = written["instancenav_text_by_category"]["procedural"]
+    assert sum(v["n"] for v in by_category.values()) == written["instancenav_text_goals"]
     with pytest.raises(ValueError, match="tuning houses only"):
         run(out_dir=tmp_path, houses=[10000], split="tune")
 

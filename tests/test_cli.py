@@ -23,6 +23,10 @@ def test_scene_and_episode_commands(tmp_path):
     assert mesh_path.stat().st_size > 10_000
     assert main(["episodes", str(scene_path), "objectnav", "2", str(eps_path), "--seed", "1"]) == 0
     assert len(json.loads(eps_path.read_text())["episodes"]) == 2
+    home_path = tmp_path / "h.json"
+    assert main(["scene", "generate", "10004", str(home_path), "--generator", "homes"]) == 0
+    home = json.loads(home_path.read_text())
+    assert home["name"] == "home_10004" and home["metadata"]["generator"] == "lognav.scenes.homes"
 
 
 def test_errors_are_reported_not_raised(tmp_path, capsys):
@@ -51,3 +55,8 @@ def test_navigate_needs_a_known_scene_and_a_goal(capsys):
 
     assert main(["navigate", "procedural:abc", "a bed"]) == 2
     assert "integer seed" in capsys.readouterr().err
+    assert main(["navigate", "homes:x", "a bed"]) == 2
+    assert "homes:SEED needs an integer seed" in capsys.readouterr().err
+    from lognav.cli import _load_scene
+
+    assert _load_scene("homes:10001").name == "home_10001"

@@ -64,3 +64,14 @@ def test_bad_user_files_name_the_field(tmp_path, small_house):
         load_labelled_mesh(plain)
     with pytest.raises(SceneFormatError, match="piano.*neither a lognav category"):
         load_labelled_mesh(mesh_path, {"10": "piano"})
+
+
+def test_user_rooms_may_name_mp3d_region_types(tmp_path, small_house):
+    mesh_path = export_mesh(small_house, tmp_path / "mine.ply")
+    rooms_path = write_rooms_json(small_house, tmp_path / "rooms.json")
+    spec = json.loads(rooms_path.read_text())
+    spec["rooms"][0]["room_type"] = "Foyer"
+    spec["rooms"][1]["room_type"] = "laundryroom/mudroom"
+    rooms_path.write_text(json.dumps(spec))
+    scene, _ = load_user_scene(mesh_path, rooms_path)
+    assert [r.room_type for r in scene.rooms[:2]] == ["entryway", "laundry room"]

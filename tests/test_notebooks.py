@@ -23,6 +23,7 @@ NOTEBOOKS = {
         "outputs": {  # file name -> smallest plausible size [bytes]
             "00_scenes_topdown_procedural.png": 20_000,
             "00_scenes_topdown_procthor.png": 20_000,
+            "00_scenes_topdown_home.png": 20_000,
             "00_scenes_ego_rgbd.png": 10_000,
             "00_scenes_meshcat.html": 1_000_000,
         },

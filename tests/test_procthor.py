@@ -284,7 +284,7 @@ MALFORMED = {
     "rooms_not_list": ("rooms", lambda d: d.__setitem__("rooms", {"a": 1})),
     "no_floor_polygon": ("rooms[1].floorPolygon", lambda d: d["rooms"][1].pop("floorPolygon")),
     "point_without_x": ("rooms[0].floorPolygon[1].x", lambda d: d["rooms"][0]["floorPolygon"][1].pop("x")),
-    "unknown_room_type": ("rooms[2].roomType", lambda d: d["rooms"][2].__setitem__("roomType", "Garage")),
+    "unknown_room_type": ("rooms[2].roomType", lambda d: d["rooms"][2].__setitem__("roomType", "Spaceship")),
     "room_type_not_str": ("rooms[3].roomType", lambda d: d["rooms"][3].__setitem__("roomType", 7)),
     "bad_door_wall": ("doors[1].wall0", lambda d: d["doors"][1].__setitem__("wall0", "wall|99|0|0|1|1")),
     "bad_door_wall1": ("doors[0].wall1", lambda d: d["doors"][0].__setitem__("wall1", "wall|nowhere")),
@@ -464,6 +464,18 @@ def test_synthetic_extra_room_types_and_front_door(tmp_path):
     assert load_procthor(path).doors[0].rooms == ("room|1", None)
 
 
+@pytest.mark.parametrize("thor, expected", [("Closet", "closet"), ("Pantry", "closet"), ("Garage", "garage"),
+                                             ("laundryroom/mudroom", "laundry room"), ("Foyer", "entryway"),
+                                             ("LivingRoom", "living room"), ("HomeOffice", "office")])
+def test_region_types_beyond_thor_are_imported(tmp_path, thor, expected):
+    """A real home's floor plan names closets, garages and laundry rooms: they are MP3D region types."""
+    house = _synthetic_house()
+    house["rooms"][0]["roomType"] = thor
+    path = tmp_path / "types.json"
+    path.write_text(json.dumps(house))
+    assert load_procthor(path).rooms[0].room_type == expected
+
+
 @pytest.mark.parametrize("gap", [0.1, 0.5])
 def test_rooms_drawn_apart_and_an_uncut_hole_are_reported_and_the_floor_is_joined(tmp_path, gap):
     """Room 2 drawn 0.1 m to the right (a wall's thickness between the floor polygons, as some floor
@@ -497,3 +509,19 @@ def test_rooms_drawn_apart_and_an_uncut_hole_are_reported_and_the_floor_is_joine
     a = grid.to_cell((2.0, 2.0))
     b = grid.to_cell((6.0 + gap, 2.0))
     assert grid.largest_component[a] and grid.largest_component[b]
+    # the rendered floor is joined under the door too (the camera sees floor, not a slit into the
+    # void, through it), and beside the door the gap stays open
+    from shapely.ops import unary_union
+
+    from lognav.categories import STRUCTURE_CLASSES
+    from lognav.scenes.geometry import door_floor_patches, scene_mesh
+
+    (patch,) = door_floor_patches(scene)
+    assert Polygon(patch).area == pytest.approx(door.width * gap, rel=0.05)
+    mesh = scene_mesh(scene, ceiling=False)
+    floor = mesh.select(mesh.face_semantic == STRUCTURE_CLASSES["floor"])
+    floor_2d = unary_union([Polygon(floor.vertices[f][:, :2]) for f in floor.faces]).buffer(1e-6)
+    u = np.array([np.cos(door.yaw), np.sin(door.yaw)])
+    mid_gap = door.position + np.array([-u[1], u[0]]) * gap / 2
+    assert floor_2d.contains(Point(mid_gap))
+    assert not floor_2d.contains(Point(mid_gap + u * door.width))

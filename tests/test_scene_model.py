@@ -7,8 +7,12 @@ from conftest import box_room_scene
 from lognav.categories import (
     GOAL_CATEGORIES,
     OBJECT_CATEGORIES,
+    REGION_TYPES,
+    ROOM_TYPES,
     UnknownCategoryError,
+    caption_room_type,
     check_category,
+    region_type,
     semantic_id,
     semantic_name,
 )
@@ -30,6 +34,24 @@ def test_unknown_category_is_a_clear_error():
         check_category("piano")
     with pytest.raises(UnknownCategoryError):
         SceneObject(1, "piano", None, [0, 0, 0], 0.0, [1, 1, 1])
+
+
+def test_region_types_are_mp3d_home_regions_and_names_map_to_them():
+    for needed in ("bathroom", "toilet", "bedroom", "closet", "dining room", "entryway", "family room", "garage",
+                   "hallway", "kitchen", "laundry room", "living room", "office", "utility room", "porch", "stairs"):
+        assert needed in REGION_TYPES
+    assert REGION_TYPES[:len(ROOM_TYPES)] == ROOM_TYPES and len(set(REGION_TYPES)) == len(REGION_TYPES)
+    assert region_type("laundryroom/mudroom") == "laundry room"
+    assert region_type("Walk-in_Closet") == "closet"
+    assert region_type("LivingRoom") == "living room"
+    assert region_type("entryway/foyer/lobby") == "entryway"
+    with pytest.raises(UnknownCategoryError, match="unknown room type 'ballroom'.*'closet'.*'pantry'"):
+        region_type("ballroom")
+    assert Room("c", "closet", [[0, 0], [1, 0], [1, 1], [0, 1]]).room_type == "closet"
+    # the tower's captions know only ROOM_TYPES: a closet gets no caption room, not a wrong one
+    assert caption_room_type("closet") is None and caption_room_type("kitchen") == "kitchen"
+    with pytest.raises(UnknownCategoryError):
+        Room("x", "ballroom", [[0, 0], [1, 0], [1, 1], [0, 1]])
 
 
 def test_json_round_trip_preserves_everything(tmp_path, small_house):

@@ -182,6 +182,13 @@ def test_room_type_shape_and_fallback():
     assert predict_room_type([], polygon=[(0, 0), (6, 0), (6, 5), (0, 5)])[0] == "living room"
     # low-confidence detections weigh less
     assert predict_room_type(["bed", "toilet"], confidences=[0.2, 0.9], polygon=SQUARE)[0] == "bathroom"
+    # MP3D's small regions, told by size: a closet (a shelf or nothing in it), a separate toilet
+    closet = [(0, 0), (1.2, 0), (1.2, 1.0), (0, 1.0)]
+    assert predict_room_type(["shelf"], polygon=closet)[0] == "closet"
+    assert predict_room_type([], polygon=closet)[0] == "closet"
+    assert predict_room_type(["toilet", "sink"], polygon=[(0, 0), (1.6, 0), (1.6, 1.5), (0, 1.5)])[0] == "toilet"
+    # a narrow closet is not a hallway
+    assert predict_room_type([], polygon=[(0, 0), (1.9, 0), (1.9, 0.6), (0, 0.6)])[0] == "closet"
 
 
 # -- a procedural house ----------------------------------------------------------------------------------
@@ -254,9 +261,16 @@ def test_benchmark_runs_and_writes_its_figures(tmp_path):
 
     from lognav.bench.topology import run
 
-    figures = run(out_dir=tmp_path, seeds=[TUNE_HOUSE_SEEDS[0]], n_procthor=0, source="scan", n_poses=20,
-                  width=160, height=120, progress=False)
+    figures = run(out_dir=tmp_path, seeds=[TUNE_HOUSE_SEEDS[0]], n_procthor=0, home_seeds=(), source="scan",
+                  n_poses=20, width=160, height=120, progress=False)
     written = json.loads((tmp_path / "topology.json").read_text())
     assert written["procedural_room_precision"] == figures["procedural_room_precision"]
     assert 0.0 <= figures["room_type_accuracy_oracle_objects"] <= 1.0
     assert "room_type_accuracy_no_objects" in figures and written["houses"][0]["house"].startswith("procedural_")
+
+
+def test_region_typing_accuracy_counts_each_type_of_a_merged_room():
+    from lognav.bench.topology import type_accuracy_by_region
+
+    acc = type_accuracy_by_region([["closet", "bedroom"], ["bedroom", "bedroom"], ["dining room/kitchen", "kitchen"]])
+    assert acc == {"bedroom": [1, 1], "closet": [0, 1], "dining room": [1, 1], "kitchen": [1, 1]}

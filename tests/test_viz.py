@@ -237,3 +237,11 @@ def test_is_blank(tmp_path):
     noisy = tmp_path / "noisy.png"
     Image.fromarray(np.random.default_rng(0).integers(0, 255, (40, 60, 3), dtype=np.uint8)).save(noisy)
     assert is_blank(flat) and not is_blank(noisy)
+
+
+def test_every_region_type_has_a_colour():
+    from lognav.categories import REGION_TYPES
+    from lognav.viz.topdown import ROOM_COLORS
+
+    assert set(ROOM_COLORS) == set(REGION_TYPES)
+    assert len(set(ROOM_COLORS.values())) == len(ROOM_COLORS)

@@ -79,7 +79,7 @@ BENCHMARKS: dict[str, BenchmarkSpec] = {spec.name: spec for spec in (
     BenchmarkSpec(
         "topology", "lognav.bench.topology",
         "rooms and doors of the extracted graph against ground truth; room types from the image tower",
-        quick={"seeds": (10000,), "n_procthor": 1, "width": 160, "height": 120},
+        quick={"seeds": (10000,), "n_procthor": 1, "home_seeds": (), "width": 160, "height": 120},
         # ~20 rooms and ~15 doors per suite: 0.06 is about one room or door either way
         headline=(Figure("procedural_room_precision", 0.06), Figure("procedural_room_recall", 0.06),
                   Figure("procedural_door_precision", 0.06), Figure("procedural_door_recall", 0.06),
@@ -115,7 +115,7 @@ BENCHMARKS: dict[str, BenchmarkSpec] = {spec.name: spec for spec in (
     BenchmarkSpec(
         "query", "lognav.bench.query",
         "goal localization on evaluation houses, not-found rate of absent concepts, query latency",
-        quick={"houses": (10000,), "width": 160, "height": 120, "n_latency_points": 5000},
+        quick={"houses": (10000,), "width": 160, "height": 120, "n_latency_points": 5000, "n_procthor": 0},
         # 58 / 68 / 156 goals: about two goals either way
         headline=_rates("", _LOCALIZATION, 0.035) + (Figure("absent_not_found_rate", 0.04),
                                                      Figure("text_correct_but_not_found_rate", 0.03),

@@ -5,7 +5,11 @@ house is explored and mapped (cached by content), then every ObjectNav category,
 "{category} in the {room}" and an image of every goal-category instance is queried; ``p_end`` is
 correct within 1.0 m of a correct instance (:mod:`lognav.eval.localization`). Absent concepts
 must come back "not found". Latency is per query over P* resampled to 100k points.
-Figures go to ``paper_results/bench/query.json``.
+Figures go to ``paper_results/bench/query.json``: the unprefixed rates are the procedural houses'
+(as before the ProcTHOR houses were added); ``procthor_*`` are the same figures on the shipped
+ProcTHOR houses (``n_procthor``), whose wall-mounted TVs and pictures are seen flat against a wall;
+``*_by_category`` splits InstanceNav-text by the goal's category. ``*_correct_but_not_found_rate``
+is the share of correctly localised goals that the not-found rule still flags.
 
 ``split="tune"`` runs the same on tuning houses (:data:`lognav.seeds.TUNE_HOUSE_SEEDS`) and writes
 ``query_tune.json`` with the threshold of the not-found rule (``QueryConfig.min_margin``) that
@@ -29,15 +33,21 @@ from ..pipeline import map_scene
 from ..provenance import provenance, write_json
 from ..scenes.navigability import NavGrid
 from ..scenes.procedural import generate_house
+from ..scenes.procthor import load_procthor, procthor_houses
 from ..seeds import DEFAULT_EVAL_HOUSES, TUNE_HOUSE_SEEDS
 
 TUNE_HOUSES = tuple(range(9000, 9006))
 """Tuning houses of ``split="tune"`` (from :data:`lognav.seeds.TUNE_HOUSE_SEEDS`)."""
 
 
+def _share(flags) -> float:
+    """Mean of booleans; NaN for none."""
+    return float(np.mean(flags)) if len(flags) else float("nan")
+
+
 def run(out_dir="paper_results/bench", houses=None, width: int = 320, height: int = 240,
         n_latency_points: int = 100_000, progress: bool = True, cache_dir=None, split: str = "eval",
-        mapping=None) -> dict:
+        mapping=None, n_procthor: int = 10) -> dict:
     """Measure and write the query benchmark; returns the figures.
 
     Parameters
@@ -52,6 +62,8 @@ def run(out_dir="paper_results/bench", houses=None, width: int = 320, height: in
     split : {"eval", "tune"}
         ``tune`` also chooses the not-found threshold and writes ``query_tune.json``.
     mapping : MappingConfig, optional
+    n_procthor : int
+        Shipped ProcTHOR houses also queried (``split="eval"`` only; there is no ProcTHOR tuning set).
     """
     from copy import copy
 
@@ -70,8 +82,16 @@ def run(out_dir="paper_results/bench", houses=None, width: int = 320, height: in
     details = {}
     latencies = {"text": [], "image": [], "point": []}
     field_logs = {}
-    for seed in tqdm(houses, desc=f"query bench ({split})", disable=not progress):
-        scene = generate_house(seed)
+    scenes = [("procedural", seed, lambda seed=seed: generate_house(seed)) for seed in houses]
+    if split == "eval" and n_procthor:
+        try:
+            scenes += [("procthor", 0, lambda p=p: load_procthor(p)) for p in procthor_houses()[:n_procthor]]
+        except FileNotFoundError:
+            pass
+    set_of = {}
+    for set_name, seed, load in tqdm(scenes, desc=f"query bench ({split})", disable=not progress):
+        scene = load()
+        set_of[scene.name] = set_name
         mapped = map_scene(scene, ExplorationConfig(width=width, height=height), mapping, encoder=encoder, seed=0,
                            cache_dir=cache_dir, progress=progress)
         log = mapped.bundle.metadata.get("field_log", {})
@@ -82,8 +102,10 @@ def run(out_dir="paper_results/bench", houses=None, width: int = 320, height: in
         result = evaluate_localization(scene, query, grid, seed=seed)
         details[scene.name] = {k: {"rate": v["rate"], "n": v["n"]} for k, v in result.items()}
         details[scene.name]["records"] = {k: v["records"] for k, v in result.items()}
-        for task, v in result.items():
-            per_task.setdefault(task, []).extend([r["correct"] if task != "absent" else not r["found"] for r in v["records"]])
+        if set_name == "procedural":
+            for task, v in result.items():
+                per_task.setdefault(task, []).extend([r["correct"] if task != "absent" else not r["found"]
+                                                      for r in v["records"]])
         # latency over 100k points
         big = copy(mapped.bundle)
         rng = np.random.default_rng(0)
@@ -102,12 +124,30 @@ def run(out_dir="paper_results/bench", houses=None, width: int = 320, height: in
     figures.update({f"{task}_goals": len(v) for task, v in per_task.items()})
     figures["absent_not_found_rate"] = float(np.mean(per_task["absent"]))
     figures.update({f"query_{k}_latency_100k_ms": 1000 * float(np.median(v)) for k, v in latencies.items()})
-    text_records = [r for d in details.values() for task in ("objectnav", "instancenav_text")
-                    for r in d["records"][task]]
-    absent_records = [r for d in details.values() for r in d["records"]["absent"]]
-    figures["text_correct_but_not_found_rate"] = float(np.mean([not r["found"] for r in text_records if r["correct"]]))
-    image_records = [r for d in details.values() for r in d["records"]["instancenav_image"]]
-    figures["image_correct_but_not_found_rate"] = float(np.mean([not r["found"] for r in image_records if r["correct"]]))
+    by_category = {}
+    for set_name in sorted(set(set_of.values())):
+        sel = [d for name, d in details.items() if set_of[name] == set_name]
+        prefix = "" if set_name == "procedural" else f"{set_name}_"
+        if set_name != "procedural":
+            for task in sel[0]["records"]:
+                recs = [r for d in sel for r in d["records"][task]]
+                if task == "absent":
+                    figures[f"{prefix}absent_not_found_rate"] = float(np.mean([not r["found"] for r in recs]))
+                else:
+                    figures[f"{prefix}{task}_localization_rate"] = float(np.mean([r["correct"] for r in recs])) if recs else float("nan")
+                figures[f"{prefix}{task}_goals"] = len(recs)
+        text_records = [r for d in sel for task in ("objectnav", "instancenav_text") for r in d["records"][task]]
+        image_records = [r for d in sel for r in d["records"]["instancenav_image"]]
+        figures[f"{prefix}text_correct_but_not_found_rate"] = _share([not r["found"] for r in text_records if r["correct"]])
+        figures[f"{prefix}image_correct_but_not_found_rate"] = _share([not r["found"] for r in image_records if r["correct"]])
+        cats: dict = {}
+        for d in sel:
+            for r in d["records"]["instancenav_text"]:
+                cats.setdefault(r["goal"].split(" in the ")[0].removeprefix("the "), []).append(r["correct"])
+        by_category[set_name] = {c: {"rate": round(float(np.mean(v)), 4), "n": len(v)} for c, v in sorted(cats.items())}
+    text_records = [r for name, d in details.items() if set_of[name] == "procedural"
+                    for task in ("objectnav", "instancenav_text") for r in d["records"][task]]
+    absent_records = [r for name, d in details.items() if set_of[name] == "procedural" for r in d["records"]["absent"]]
     tuning = None
     if split == "tune":
 
@@ -120,11 +160,13 @@ def run(out_dir="paper_results/bench", houses=None, width: int = 320, height: in
     payload = dict(figures)
     if tuning:
         payload["chosen"] = tuning
+    payload["instancenav_text_by_category"] = by_category
     payload["field_training"] = field_logs
     payload["per_house"] = details
     from dataclasses import asdict
 
     payload["provenance"] = provenance(config={"width": width, "height": height, "houses": list(houses), "split": split,
+                                               "n_procthor": n_procthor if split == "eval" else 0,
                                                "mapping": _config_dict(mapping or MappingConfig()),
                                                "query": asdict(QueryConfig())},
                                        seeds={"houses": list(houses), "exploration_start": 0},

@@ -57,10 +57,14 @@ from ..pipeline import record_scene
 from ..provenance import provenance, write_json
 from ..scenes.model import Scene
 from ..scenes.navigability import NavGrid
+from ..scenes.generators import generate
 from ..scenes.procedural import generate_house
 from ..scenes.procthor import load_procthor, procthor_houses
 from ..seeds import DEFAULT_EVAL_HOUSES
 from ..sim.camera import Camera, CameraConfig, camera_pose
+
+SMALL_ROOM_AREA = 2.0
+"""Rooms (merged over openings) under this floor area [m^2] are scored apart too: closets, pantries, toilets."""
 
 
 # -- observed occupancy ------------------------------------------------------------------------------
@@ -259,6 +263,12 @@ def score_house(graph, scene: Scene, shape, origin, resolution: float) -> dict:
         out[f"{mode}_room_recall"] = r
         out[f"{mode}_mean_iou"] = float(np.mean([iou[i, j] for i, j in pairs])) if pairs else 0.0
         out[f"{mode}_n_type_correct"] = int(sum(pred_types[i] in types[j] for i, j in pairs))
+        if mode == "merged":
+            # rooms under SMALL_ROOM_AREA (closets, pantries, toilets) get their own recall
+            small = [j for j, m in enumerate(masks) if m.sum() * resolution ** 2 < SMALL_ROOM_AREA]
+            out["small_n_gt_rooms"] = len(small)
+            out["small_n_matched_rooms"] = sum(j in small for _, j in pairs)
+            out["type_pairs"] = [["/".join(sorted(types[j])), pred_types[i]] for i, j in pairs]
     doors_gt = gt_doors(scene)
     doors_pred = np.array([graph.graph.nodes[e]["position"] for e in graph.entrance_ids
                            if graph.graph.nodes[e]["entrance_kind"] == "door"], float).reshape(-1, 2)
@@ -287,9 +297,24 @@ def aggregate(houses: list[dict], prefix: str) -> dict:
     return out
 
 
+def type_accuracy_by_region(type_pairs) -> dict:
+    """Room-typing accuracy per ground-truth region type: ``{type: [n_correct, n_matched]}`` over
+    ``[gt_types, predicted]`` pairs (``gt_types`` joined by "/" for rooms merged over openings; a
+    prediction is right when it is one of them, and the pair counts for each of them)."""
+    out: dict = {}
+    for gt, pred in type_pairs:
+        names = gt.split("/")
+        for t in names:
+            c = out.setdefault(t, [0, 0])
+            c[0] += int(pred in names)
+            c[1] += 1
+    return dict(sorted(out.items()))
+
+
 # -- the benchmark -------------------------------------------------------------------------------------
-def _houses(seeds, n_procthor: int) -> list:
-    """``(set, name, loader)`` triples: the procedural houses of ``seeds``, then ProcTHOR houses."""
+def _houses(seeds, n_procthor: int, home_seeds=()) -> list:
+    """``(set, name, loader)`` triples: the procedural houses of ``seeds`` (the original ``rows``
+    generator), the ProcTHOR houses, then the realistic homes of ``home_seeds``."""
 
     out = [("procedural", f"procedural_{s}", lambda s=s: generate_house(s)) for s in seeds]
     if n_procthor:
@@ -299,10 +324,12 @@ def _houses(seeds, n_procthor: int) -> list:
         except FileNotFoundError:
             paths = []
         out += [("procthor", f"procthor_{p.stem}", lambda p=p: load_procthor(p)) for p in paths]
+    out += [("homes", f"home_{s}", lambda s=s: generate(s, "homes")) for s in home_seeds]
     return out
 
 
-def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: int = 10, source: str = "record",
+def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: int = 10, home_seeds=DEFAULT_EVAL_HOUSES,
+        source: str = "record",
         seed: int = 0, n_poses: int = 150, width: int = 320, height: int = 240, graphs_dir=None,
         progress: bool = True, cache_dir=None) -> dict:
     """Extract the topometric graph of every benchmark house and score it; write ``topology.json``.
@@ -315,6 +342,9 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
         Procedural houses (default: the ten default evaluation houses).
     n_procthor : int
         How many shipped ProcTHOR houses (default all ten).
+    home_seeds : sequence of int
+        Realistic homes (:func:`lognav.scenes.homes.generate_home`; default the ten default
+        evaluation seeds), the ``homes`` set.
     source : {"record", "explore", "scan"}
         Where the observed occupancy (and the object observations) come from; see :func:`observe`.
         Only ``record`` types rooms with the image tower.
@@ -344,7 +374,7 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
         raise ValueError(f"source must be 'record', 'explore' or 'scan', got {source!r}")
     encoder = load_encoder() if source == "record" else None
     rows, timings = [], []
-    for set_name, name, load in tqdm(_houses(seeds, n_procthor), desc="topology", disable=not progress):
+    for set_name, name, load in tqdm(_houses(seeds, n_procthor, home_seeds), desc="topology", disable=not progress):
         scene = load()
         t0 = time.perf_counter()
         info: dict = {}
@@ -361,12 +391,16 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
         row["no_objects_n_type_correct"] = row["merged_n_type_correct"]
         graph.assign_room_types(oracle_objects(scene, occ))
         row["oracle_n_type_correct"] = score_house(graph, scene, occ.shape, occ.origin, occ.resolution)["merged_n_type_correct"]
+        oracle_pairs = row.pop("type_pairs")
+        headline_pairs = oracle_pairs
         if tracks is not None:
             graph.assign_room_types(tracks)
-            row["image_tower_n_type_correct"] = score_house(graph, scene, occ.shape, occ.origin,
-                                                            occ.resolution)["merged_n_type_correct"]
+            typed = score_house(graph, scene, occ.shape, occ.origin, occ.resolution)
+            row["image_tower_n_type_correct"] = typed["merged_n_type_correct"]
+            headline_pairs = typed["type_pairs"]
         # the headline typing: the image tower's where it ran, else the oracle's
         row["merged_n_type_correct"] = row.get("image_tower_n_type_correct", row["oracle_n_type_correct"])
+        row["type_pairs"] = headline_pairs
         rows.append(row)
         if graphs_dir is not None:
             graph.metadata.update(house=name, source=source,
@@ -376,7 +410,8 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
     figures = {}
     typings = ["image_tower", "oracle", "no_objects"] if source == "record" else ["oracle", "no_objects"]
     names = {"image_tower": "", "oracle": "_oracle_objects", "no_objects": "_no_objects"}
-    for set_name in ("procedural", "procthor", None):
+    by_region = {}
+    for set_name in ("procedural", "procthor", "homes", None):
         sel = [r for r in rows if set_name is None or r["set"] == set_name]
         if not sel:
             continue
@@ -384,6 +419,11 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
             agg = aggregate(sel, set_name)
             agg.pop(f"{set_name}_room_type_accuracy")
             figures.update(agg)
+            n_small = sum(r["small_n_gt_rooms"] for r in sel)
+            figures[f"{set_name}_small_rooms"] = n_small
+            figures[f"{set_name}_small_room_recall"] = (sum(r["small_n_matched_rooms"] for r in sel) / n_small
+                                                        if n_small else float("nan"))
+            by_region[set_name] = type_accuracy_by_region([p for r in sel for p in r["type_pairs"]])
         matched = sum(r["merged_n_matched_rooms"] for r in sel)
         for typing in typings:
             key = (f"{set_name}_" if set_name else "") + "room_type_accuracy" + names[typing]
@@ -391,6 +431,7 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
     figures["extract_time_mean_s"] = float(np.mean(timings)) if timings else 0.0
     figures["extract_time_max_s"] = float(np.max(timings)) if timings else 0.0
     figures = {k: round(float(v), 4) for k, v in figures.items()}
+    homes = {k: figures.get(f"homes_{k}", 0) for k in ("room_precision", "room_recall", "door_precision", "door_recall")}
     targets = {
         "rooms (merged) P/R >= 0.9, procedural": bool(figures.get("procedural_room_precision", 0) >= 0.9
                                                       and figures.get("procedural_room_recall", 0) >= 0.9),
@@ -401,9 +442,19 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
         "doors P/R >= 0.9, procthor": bool(figures.get("procthor_door_precision", 0) >= 0.9
                                            and figures.get("procthor_door_recall", 0) >= 0.9),
     }
+    if home_seeds:
+        targets.update({
+            "rooms (merged) P/R >= 0.9, homes": bool(homes["room_precision"] >= 0.9 and homes["room_recall"] >= 0.9),
+            "doors P/R >= 0.9, homes": bool(homes["door_precision"] >= 0.9 and homes["door_recall"] >= 0.9),
+            f"rooms under {SMALL_ROOM_AREA:g} m^2 recall >= 0.8, homes":
+                bool(figures.get("homes_small_room_recall", 0) >= 0.8),
+        })
     payload = dict(figures)
     payload["source"] = source
     payload["targets_met"] = targets
+    payload["room_type_accuracy_by_region"] = {
+        set_name: {t: {"correct": c, "matched": n, "accuracy": round(c / n, 4)} for t, (c, n) in acc.items()}
+        for set_name, acc in by_region.items()}
     payload["notes"] = {
         "rooms": "Hungarian matching at IoU >= 0.5 on the occupancy grid; 'merged' (the headline and the "
                  "targets) merges ground-truth rooms joined by openings (open plan, no wall); *_as_given does not.",
@@ -413,6 +464,12 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
                       "tracks of the recording (the system's own input); *_oracle_objects: ground-truth "
                       "categories of the objects the map observed (an upper bound for the typing rule); "
                       "*_no_objects: region shape and size only.",
+        "small rooms": f"merged ground-truth rooms under {SMALL_ROOM_AREA:g} m^2 (closets, pantries, toilets): "
+                       "their recall, *_small_room_recall, out of *_small_rooms.",
+        "homes": "the realistic homes (lognav.scenes.homes, seeds of the evaluation range): closets, en-suites, "
+                 "open plan, L-shaped and rotated rooms; their room types are MP3D's region types, of which the "
+                 "graph's typing knows only the seven of lognav.categories.ROOM_TYPES (the others cannot be "
+                 "typed right: see room_type_accuracy_by_region).",
         "tuning": "segmentation and room-type rules were tuned on lognav.seeds.TUNE_HOUSE_SEEDS houses only. "
                   "There is no separate ProcTHOR tuning set: the ten shipped houses are the only ProcTHOR data, so "
                   "changes made after looking at them (see the issue notes) make those figures optimistic.",
@@ -421,7 +478,8 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
     payload["provenance"] = provenance(
         config={"source": source, "n_poses": n_poses, "width": width, "height": height, "n_procthor": n_procthor,
                 "room_iou": ROOM_IOU, "door_distance_m": DOOR_DISTANCE},
-        seeds={"procedural_houses": [int(s) for s in seeds], "observe_seed": seed},
+        seeds={"procedural_houses": [int(s) for s in seeds], "homes": [int(s) for s in home_seeds],
+               "observe_seed": seed},
         durations={"total": round(time.perf_counter() - t_start, 2),
                    "extract_mean": round(figures["extract_time_mean_s"], 3)},
     )

@@ -95,7 +95,11 @@ class RoomSegConfig:
     seed_min_area: float = 0.25
     """Free-space components smaller than this do not seed a region [m^2]."""
     min_region_area: float = 1.5
-    """Regions smaller than this join their neighbour [m^2]."""
+    """Regions smaller than this join their neighbour [m^2], unless a doorway leads into them
+    (see ``door_room_min_area``)."""
+    door_room_min_area: float = 0.4
+    """A region that a doorway from another region leads into stays a room down to this area [m^2]:
+    closets, pantries and toilets of 0.5-1.5 m^2 are rooms with a door of their own."""
     merge_doorless: bool = True
     """Merge regions that no doorway leads into with the neighbour they touch most."""
     merge_contact: float = 0.8
@@ -659,13 +663,18 @@ def _merge_furniture_splits(labels: np.ndarray, res: float, cfg: RoomSegConfig) 
     return labels
 
 
-def _merge_small_regions(labels: np.ndarray, strong: np.ndarray, res: float, cfg: RoomSegConfig) -> np.ndarray:
+def _merge_small_regions(labels: np.ndarray, strong: np.ndarray, res: float, cfg: RoomSegConfig,
+                         gaps=()) -> np.ndarray:
     """Stage 4: regions under ``min_region_area`` join the neighbour they touch most (through
-    walls too, by one dilation; not across a wall between rooms)."""
+    walls too, by one dilation; not across a wall between rooms). A region a doorway leads into
+    (from another region) is kept down to ``door_room_min_area``: a closet behind its door."""
     min_cells = cfg.min_region_area / (res * res)
+    door_min_cells = cfg.door_room_min_area / (res * res)
     for _ in range(MAX_MERGE_ROUNDS):
         ids, sizes = np.unique(labels[labels > 0], return_counts=True)
-        small_ids = [int(i) for i, s in zip(ids, sizes) if s < min_cells]
+        with_door = {r for a, b in _gap_sides(labels, gaps, res) if a and b and a != b for r in (a, b)}
+        small_ids = [int(i) for i, s in zip(ids, sizes)
+                     if s < (door_min_cells if int(i) in with_door else min_cells)]
         if not small_ids:
             break
         grown = _grow(labels, 4)
@@ -727,7 +736,7 @@ def _segment_aligned(grid: np.ndarray, res: float, cfg: RoomSegConfig, lintel: n
     if labels is None:
         return np.zeros(grid.shape, np.int32), st.walls, []
     labels = _merge_furniture_splits(labels, res, cfg)
-    labels = _merge_small_regions(labels, st.strong, res, cfg)
+    labels = _merge_small_regions(labels, st.strong, res, cfg, st.gaps)
     if cfg.merge_doorless:
         labels = _merge_doorless_regions(labels, st, res)
     return labels, st.walls, st.gaps

@@ -23,8 +23,10 @@ Edges
 Room types (:func:`predict_room_type`) come from a documented evidence table over the observed
 object categories (:data:`CATEGORY_EVIDENCE`), a few co-occurrence rules
 (:data:`COMBINATION_RULES`: table with chairs -> dining room, sink with cabinets and no toilet ->
-kitchen, a table with at most one chair or with a shelf -> office) and the region's shape (long
-and narrow -> hallway); with no evidence at all a size prior decides. Its accuracy is measured by
+kitchen, a table with at most one chair or with a shelf -> office) and the region's shape and size
+(long and narrow -> hallway; under 2 m^2 -> closet; a toilet in up to 3 m^2 -> a separate toilet,
+MP3D's region types beyond the tower's seven, :data:`PREDICTED_ROOM_TYPES`); with no evidence at
+all a size prior decides. Its accuracy is measured by
 ``lognav bench topology``.
 
 JSON: :meth:`TopoGraph.to_json` / :meth:`TopoGraph.from_json` (atomic writes), format
@@ -76,9 +78,19 @@ COMBINATION_RULES = (
     ("table + shelf, no bed/couch -> office", "office", 3.0),
     ("table with <=1 chair, no shelf, no bed/couch -> office (a desk)", "office", 1.5),
     ("long and narrow (short side <= 1.9 m, aspect >= 2.5) -> hallway", "hallway", 4.0),
+    ("smaller than 2 m^2, no toilet -> closet (walk-in closet, pantry)", "closet", 6.0),
+    ("a toilet in a room up to 3 m^2 -> toilet (a WC; MP3D's 'toilet' region)", "toilet", 6.0),
 )
 """Rules over a region's evidence: (description, room type, score added)."""
 
+PREDICTED_ROOM_TYPES = ROOM_TYPES + ("closet", "toilet")
+"""Region types :func:`predict_room_type` can answer: the image tower's seven and two told by size."""
+
+CLOSET_MAX_AREA = 2.0
+"""Regions smaller than this [m^2] without a toilet are closets (MP3D's 'closet': walk-in and
+reach-in closets, pantries)."""
+TOILET_ROOM_MAX_AREA = 3.0
+"""A region with a toilet up to this area [m^2] is a separate WC (MP3D's 'toilet'), larger ones bathrooms."""
 HALLWAY_MAX_WIDTH = 1.9
 """Short side of the minimum rotated rectangle below which a long region is a hallway [m]."""
 HALLWAY_MIN_ASPECT = 2.5
@@ -119,7 +131,7 @@ def predict_room_type(categories, confidences=None, polygon=None) -> tuple[str, 
     """
     categories = list(categories)
     conf = np.ones(len(categories)) if confidences is None else np.asarray(confidences, float)
-    scores = {t: 0.0 for t in ROOM_TYPES}
+    scores = {t: 0.0 for t in PREDICTED_ROOM_TYPES}
     count: dict[str, float] = {}
     for cat, w in zip(categories, conf):
         count[cat] = count.get(cat, 0.0) + float(w)
@@ -139,8 +151,12 @@ def predict_room_type(categories, confidences=None, polygon=None) -> tuple[str, 
     area = short = long = 0.0
     if polygon is not None and len(polygon) >= 3:
         area, short, long = _shape_stats(polygon)
-        if 0 < short <= HALLWAY_MAX_WIDTH and long >= HALLWAY_MIN_ASPECT * short:
+        if 0 < short <= HALLWAY_MAX_WIDTH and long >= HALLWAY_MIN_ASPECT * short and area >= CLOSET_MAX_AREA:
             scores["hallway"] += 4.0
+        if 0 < area < CLOSET_MAX_AREA and n("toilet") < 0.5:
+            scores["closet"] += 6.0
+        if 0 < area <= TOILET_ROOM_MAX_AREA and n("toilet") >= 0.5:
+            scores["toilet"] += 6.0
     total = sum(max(v, 0.0) for v in scores.values())
     if total <= 0:
         # size prior: no object evidence and not corridor-shaped

@@ -140,6 +140,45 @@ def object_mesh(obj: SceneObject) -> LabelledMesh:
     return LabelledMesh.concatenate(pieces)
 
 
+DOOR_PASSAGE_DEPTH = 0.5
+"""Depth of the floor through each door between two rooms, across its wall line [m]: rooms drawn
+with a gap between them (a wall's thickness, as some floor plans are) are joined where their
+doors are (:func:`door_floor_patches`, :meth:`lognav.scenes.navigability.NavGrid._door_passages`)."""
+
+
+def door_floor_patches(scene: Scene, min_area: float = 1e-4) -> list:
+    """Floor the rooms' polygons leave open under doors between two rooms.
+
+    Each door between two rooms gets a ``width x DOOR_PASSAGE_DEPTH`` rectangle across its wall
+    line; what of it lies outside every room polygon is floor too, so that the camera sees floor,
+    not a slit into the void, through a door between rooms drawn apart. Rooms that touch leave
+    nothing (their meshes are unchanged).
+
+    Returns
+    -------
+    list of (n, 2) float, world frame [m]
+        Outline of each patch (counter-clockwise, not closed).
+    """
+    from shapely.geometry import Polygon
+    from shapely.ops import unary_union
+
+    rooms = unary_union([r.shape.buffer(0) for r in scene.rooms]) if scene.rooms else None
+    out = []
+    for door in scene.doors:
+        if sum(r is not None for r in door.rooms) < 2:
+            continue  # a door to the outside adds no floor
+        u = np.array([np.cos(door.yaw), np.sin(door.yaw)])
+        n = np.array([-u[1], u[0]])
+        half_w, half_d = door.width / 2, DOOR_PASSAGE_DEPTH / 2
+        rect = Polygon([door.position[:2] + su * half_w * u + sn * half_d * n
+                        for su, sn in ((-1, -1), (1, -1), (1, 1), (-1, 1))])
+        rest = rect.difference(rooms) if rooms is not None else rect
+        for piece in getattr(rest, "geoms", [rest]):
+            if piece.geom_type == "Polygon" and piece.area > min_area:
+                out.append(np.asarray(piece.exterior.coords)[:-1])
+    return out
+
+
 def scene_mesh(scene: Scene, ceiling: bool = True) -> LabelledMesh:
     """Build the whole scene's labelled triangle mesh.
 
@@ -159,6 +198,8 @@ def scene_mesh(scene: Scene, ceiling: bool = True) -> LabelledMesh:
         parts.append(LabelledMesh.from_trimesh(_polygon_slab(room.polygon, 0.0, True), STRUCTURE_CLASSES["floor"], 0, FLOOR_COLOR))
         if ceiling:
             parts.append(LabelledMesh.from_trimesh(_polygon_slab(room.polygon, height, False), STRUCTURE_CLASSES["ceiling"], 0, CEILING_COLOR))
+    for patch in door_floor_patches(scene):
+        parts.append(LabelledMesh.from_trimesh(_polygon_slab(patch, 0.0, True), STRUCTURE_CLASSES["floor"], 0, FLOOR_COLOR))
     for wall in scene.walls:
         mesh = wall_mesh(wall)
         if len(mesh.faces):

@@ -17,6 +17,8 @@ Import
      "doors": [{"door_id": "d0", "position": [x, y], "width": 0.9, "yaw": 0.0, "rooms": ["r0", "r1"]}],
      "semantic_names": {"5": "chair"}}
 
+``room_type`` is one of :data:`lognav.categories.REGION_TYPES` (MP3D's home region types) or another
+name of one (``"Pantry"``, ``"foyer"``, ``"laundryroom/mudroom"``: :func:`lognav.categories.region_type`).
 ``doors`` is optional. ``semantic_names`` is optional and maps the mesh's own semantic ids to
 lognav category names when they differ from lognav's ids. Objects are recovered from instance
 labels: category = the majority semantic label, pose and size = the minimum-area rectangle around
@@ -34,6 +36,7 @@ import trimesh
 from ..categories import (
     OBJECT_CATEGORIES,
     STRUCTURE_CLASSES,
+    region_type,
     semantic_id,
     semantic_name,
 )
@@ -214,7 +217,7 @@ def load_user_scene(mesh_path, rooms_path, name: str | None = None) -> tuple[Sce
     rooms, doors = [], []
     for i, r in enumerate(spec["rooms"]):
         try:
-            rooms.append(Room(str(r["room_id"]), r["room_type"], r["polygon"]))
+            rooms.append(Room(str(r["room_id"]), region_type(r["room_type"]), r["polygon"]))
         except (KeyError, TypeError, ValueError) as exc:
             raise SceneFormatError(rooms_path, f"rooms[{i}]", str(exc)) from exc
     for i, d in enumerate(spec.get("doors", [])):

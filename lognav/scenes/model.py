@@ -35,7 +35,7 @@ class Room:
     room_id : str
         Unique id within the scene.
     room_type : str
-        One of :data:`lognav.categories.ROOM_TYPES`.
+        One of :data:`lognav.categories.REGION_TYPES` (MP3D's home region types).
     polygon : (n, 2) float, world frame [m]
         Floor outline, counter-clockwise, not closed (first vertex not repeated).
     """

@@ -30,11 +30,9 @@ from ..categories import STRUCTURE_CLASSES
 from ..embodiment import EMBODIMENT
 from ..errors import PoseError, SceneError, SceneWarning
 from ..grid import GridFrame
-from .geometry import LabelledMesh, scene_mesh
+from .geometry import DOOR_PASSAGE_DEPTH, LabelledMesh, scene_mesh
 from .model import Scene
 
-DOOR_PASSAGE_DEPTH = 0.5
-"""Floor added through each door between two rooms, across its wall line [m] (:meth:`NavGrid._door_passages`)."""
 
 # One direction of each undirected move: 4 unit/diagonal moves and 4 knight moves.
 _HALF_OFFSETS = ((0, 1), (1, 0), (1, 1), (1, -1), (1, 2), (2, 1), (2, -1), (1, -2))

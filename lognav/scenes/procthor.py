@@ -49,7 +49,7 @@ from shapely.geometry import LineString, Point, Polygon
 from shapely.geometry.polygon import orient
 from shapely.ops import nearest_points
 
-from ..categories import ROOM_TYPES
+from ..categories import REGION_TYPES, UnknownCategoryError, region_type
 from ..errors import SceneFormatError, SceneWarning
 from ..grid import wrap_angle
 from .model import Door, Room, Scene, SceneObject, Wall
@@ -59,6 +59,7 @@ __all__ = [
     "ASSET_TABLE",
     "AssetType",
     "ROOM_TYPE_MAP",
+    "thor_room_type",
     "WALL_THICKNESS",
     "asset_type",
     "asset_category",
@@ -270,19 +271,18 @@ def asset_size(asset_id: str, entry: AssetType, on_support: bool = False):
 # -- room types ------------------------------------------------------------------------------------
 
 ROOM_TYPE_MAP: dict[str, str] = {
-    "bedroom": "bedroom",
-    "bathroom": "bathroom",
-    "kitchen": "kitchen",
     "livingroom": "living room",
     "diningroom": "dining room",
-    "office": "office",
     "homeoffice": "office",
-    "study": "office",
-    "hallway": "hallway",
-    "hall": "hallway",
-    "corridor": "hallway",
 }
-"""THOR ``roomType`` (compared lower-case without separators) -> :data:`lognav.categories.ROOM_TYPES`."""
+"""THOR ``roomType`` (compared lower-case without separators) -> :data:`lognav.categories.REGION_TYPES`,
+where :func:`lognav.categories.region_type` would not find it; every other name goes through that
+function (``"Bedroom"``, ``"Closet"``, ``"Pantry"``, MP3D's ``"laundryroom/mudroom"``, ...)."""
+
+
+def thor_room_type(thor_type: str) -> str:
+    """The region type of a THOR ``roomType`` (raises :class:`~lognav.categories.UnknownCategoryError`)."""
+    return ROOM_TYPE_MAP.get(_norm(thor_type)) or region_type(thor_type)
 
 
 # -- where the houses are --------------------------------------------------------------------------
@@ -711,10 +711,12 @@ class _ProcthorImport:
             if room_id in self.room_polys:
                 rd.fail(f"{f}.id", f"duplicate room id {room_id!r}")
             thor_type = rd.get(raw, "roomType", f, str)
-            room_type = ROOM_TYPE_MAP.get(_norm(thor_type))
-            if room_type is None:
-                rd.fail(f"{f}.roomType", f"unknown room type {thor_type!r}; known: "
-                        f"{', '.join(sorted(ROOM_TYPE_MAP))} (mapped to {', '.join(ROOM_TYPES)})")
+            try:
+                room_type = thor_room_type(thor_type)
+            except UnknownCategoryError:
+                rd.fail(f"{f}.roomType", f"unknown room type {thor_type!r}; use one of "
+                        f"{', '.join(REGION_TYPES)} (MP3D's region types; THOR's names such as "
+                        f"'LivingRoom' and other names such as 'Pantry' or 'Foyer' are mapped)")
             pts = rd.points(raw, "floorPolygon", f, ("x", "z"), 3)
             if len(pts) > 3 and np.allclose(pts[0], pts[-1]):
                 pts = pts[:-1]  # a closed ring

@@ -18,7 +18,7 @@ import numpy as np
 from ..categories import (
     CATEGORY_OFFSET,
     OBJECT_CATEGORIES,
-    ROOM_TYPES,
+    REGION_TYPES,
     STRUCTURE_CLASSES,
 )
 from ..io.atomic import atomic_write_bytes
@@ -33,8 +33,22 @@ ROOM_COLORS: dict[str, tuple] = {
     "dining room": (0.98, 0.85, 0.85),
     "office": (0.90, 0.86, 0.97),
     "hallway": (0.92, 0.92, 0.92),
+    "toilet": (0.72, 0.90, 0.92),
+    "closet": (0.86, 0.80, 0.72),
+    "entryway": (0.96, 0.96, 0.80),
+    "family room": (0.80, 0.93, 0.78),
+    "garage": (0.80, 0.80, 0.80),
+    "laundry room": (0.78, 0.88, 0.98),
+    "utility room": (0.85, 0.82, 0.78),
+    "porch": (0.90, 0.97, 0.90),
+    "balcony": (0.88, 0.97, 0.93),
+    "stairs": (0.85, 0.85, 0.90),
+    "library": (0.93, 0.88, 0.80),
+    "tv room": (0.86, 0.92, 0.84),
+    "gym": (0.95, 0.88, 0.93),
+    "other room": (0.90, 0.90, 0.90),
 }
-"""Light fill colour per room type (RGB in [0, 1])."""
+"""Light fill colour per region type (RGB in [0, 1]); every :data:`lognav.categories.REGION_TYPES` entry."""
 
 WALL_COLOR = (0.15, 0.15, 0.15)
 DOOR_COLOR = (0.55, 0.33, 0.12)
@@ -185,7 +199,7 @@ def plot_topdown(scene: Scene, grid=None, ax=None, path=None, start=None, goal_i
     ax.set_ylabel("y [m]")
     ax.set_title(scene.name)
     if show_labels:
-        present = [t for t in ROOM_TYPES if any(r.room_type == t for r in scene.rooms)]
+        present = [t for t in REGION_TYPES if any(r.room_type == t for r in scene.rooms)]
         handles = [Patch(facecolor=ROOM_COLORS[t], edgecolor="grey", label=t) for t in present]
         ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, title="rooms",
                   title_fontsize=8, frameon=False)
