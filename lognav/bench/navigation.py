@@ -7,7 +7,9 @@ Variants, all in the same harness on the same episodes (:mod:`lognav.eval.runner
 * ``grid_local``: the query and plan of ``lognav``, the live-map grid planner in place of the
   learned one (the local-planning ablation's classical side).
 
-Houses: the default EVAL procedural houses and the shipped ProcTHOR houses. Per-episode records
+Houses: the default EVAL procedural houses and the shipped ProcTHOR houses; ``lognav bench
+navigation_homes`` runs the same on the realistic homes of the evaluation seeds
+(:mod:`lognav.scenes.homes`) and writes ``navigation_homes.json``. Per-episode records
 are appended under the cache (``navigation/<variant>-<key>/<house>.jsonl``) as they finish, so an
 interrupted run resumes; the figures, per-house summaries and the records go to
 ``paper_results/bench/navigation.json``. The paper's MP3D numbers are shown beside ours as
@@ -29,6 +31,7 @@ from ..eval.runner import RunnerConfig, read_records, run_house, summarize
 from ..io.cache import cache_root
 from ..planning.local_planner import LocalPlanner
 from ..provenance import provenance, write_json
+from ..scenes.generators import generate
 from ..scenes.procedural import generate_house
 from ..scenes.procthor import load_procthor, procthor_houses
 from ..seeds import DEFAULT_EVAL_HOUSES
@@ -49,7 +52,11 @@ TARGETS = {"lognav_objectnav_sr": 0.90, "lognav_objectnav_spl": 0.80, "lognav_in
 """The issue's targets, reported beside the figures (met or missed, never hidden)."""
 
 
-def _houses(seeds, n_procthor: int) -> list:
+SUITES = (("procedural_", "procedural_"), ("procthor_", "procthor_"), ("homes_", "home_"))
+"""(figure prefix, scene name prefix) of each house suite."""
+
+
+def _houses(seeds, n_procthor: int, home_seeds=()) -> list:
     out = [(f"procedural_{s}", lambda s=s: generate_house(int(s))) for s in seeds]
     if n_procthor:
         try:
@@ -57,16 +64,21 @@ def _houses(seeds, n_procthor: int) -> list:
         except FileNotFoundError:
             paths = []
         out += [(f"procthor_{p.stem}", lambda p=p: load_procthor(p)) for p in paths]
+    out += [(f"home_{s}", lambda s=s: generate(int(s), "homes")) for s in home_seeds]
     return out
 
 
 def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: int = 10, episodes_per_task: int = 20,
-        variants=tuple(VARIANTS), cache_dir=None, progress: bool = True) -> dict:
-    """Run every variant on every house (resuming from the cached records) and write ``navigation.json``."""
+        variants=tuple(VARIANTS), cache_dir=None, progress: bool = True, home_seeds=(),
+        output: str = "navigation.json") -> dict:
+    """Run every variant on every house (resuming from the cached records) and write ``output``.
+
+    ``seeds`` are procedural (``rows``) houses, ``n_procthor`` the first shipped ProcTHOR houses,
+    ``home_seeds`` realistic homes; figures are pooled and per suite (``<variant>_<suite>_<task>_sr``)."""
     t_start = time.perf_counter()
     encoder = load_encoder()
     planner = LocalPlanner.load()
-    houses = _houses(seeds, n_procthor)
+    houses = _houses(seeds, n_procthor, home_seeds)
     figures, per_house, all_records, durations = {}, {}, {}, {}
     for variant in variants:
         cfg = replace(VARIANTS[variant], episodes_per_task=episodes_per_task)
@@ -83,12 +95,7 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
             records += recs
         durations[variant] = round(time.perf_counter() - t0, 1)
         all_records[variant] = records
-        for suite, rs in (("", records), ("procedural_", [r for r in records if r["scene"].startswith("procedural")]),
-                          ("procthor_", [r for r in records if not r["scene"].startswith("procedural")])):
-            for task, s in summarize(rs).items():
-                figures[f"{variant}_{suite}{task}_sr"] = s["sr"]
-                figures[f"{variant}_{suite}{task}_spl"] = s["spl"]
-                figures[f"{variant}_{suite}{task}_n"] = s["n"]
+        figures.update(suite_figures(variant, records))
     targets = {k: {"target": v, "ours": figures.get(k), "met": bool(figures.get(k, -1) >= v)} for k, v in TARGETS.items()
                if k in figures}
     causes = {v: summarize(rs).get("all", {}).get("failure_causes", {}) for v, rs in all_records.items()}
@@ -98,7 +105,22 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
                                                              for v in variants}, "planner": planner.metadata},
                                         seeds={"houses": [h for h, _ in houses]},
                                         durations={**durations, "total": round(time.perf_counter() - t_start, 1)})}
-    write_json(Path(out_dir) / "navigation.json", payload)
+    write_json(Path(out_dir) / output, payload)
+    return figures
+
+
+def suite_figures(variant: str, records: list[dict]) -> dict:
+    """``<variant>_[<suite>_]<task>_{sr,spl,n}`` of episode records, pooled and per house suite
+    (:data:`SUITES`, by scene name; a suite without records is left out)."""
+    figures = {}
+    suites = [("", records)] + [(prefix, [r for r in records if r["scene"].startswith(name)]) for prefix, name in SUITES]
+    for suite, rs in suites:
+        if suite and not rs:
+            continue
+        for task, s in summarize(rs).items():
+            figures[f"{variant}_{suite}{task}_sr"] = s["sr"]
+            figures[f"{variant}_{suite}{task}_spl"] = s["spl"]
+            figures[f"{variant}_{suite}{task}_n"] = s["n"]
     return figures
 
 
@@ -112,4 +134,4 @@ def _navigation_digest() -> str:
     return h.hexdigest()
 
 
-__all__ = ["run", "VARIANTS", "TARGETS", "PAPER_MP3D", "read_records"]
+__all__ = ["run", "suite_figures", "SUITES", "VARIANTS", "TARGETS", "PAPER_MP3D", "read_records"]

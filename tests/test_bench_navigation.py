@@ -1,0 +1,29 @@
+"""The navigation benchmark's house suites and per-suite figures (the episodes themselves are run by
+``lognav bench navigation``; ``notebooks/02_navigation_episode.ipynb`` runs one in the tests)."""
+
+import pytest
+
+from lognav.bench.navigation import _houses, suite_figures
+
+
+def _record(scene, task, success, spl):
+    return {"scene": scene, "task": task, "success": success, "spl": spl, "path_length_m": 3.0, "local_replans": 0,
+            "global_replans": 0, "collisions": 0, "failure_cause": None if success else "stuck"}
+
+
+def test_suites_are_told_apart_by_scene_name():
+    records = [_record("procedural_10000", "objectnav", True, 0.8), _record("procthor_house_1", "objectnav", False, 0.0),
+               _record("home_10000", "objectnav", True, 0.6), _record("home_10001", "objectnav", True, 0.4)]
+    f = suite_figures("lognav", records)
+    assert f["lognav_objectnav_sr"] == 0.75 and f["lognav_objectnav_n"] == 4
+    assert f["lognav_procedural_objectnav_sr"] == 1.0 and f["lognav_procthor_objectnav_sr"] == 0.0
+    assert f["lognav_homes_objectnav_sr"] == 1.0 and f["lognav_homes_objectnav_spl"] == pytest.approx(0.5)
+    # a suite with no episodes has no figures (not zeros)
+    assert not any(k.startswith("lognav_homes") for k in suite_figures("lognav", records[:2]))
+
+
+def test_house_list_holds_each_suite():
+    names = [name for name, _ in _houses((10000,), 0, (10001,))]
+    assert names == ["procedural_10000", "home_10001"]
+    scene = dict(_houses((), 0, (10001,)))["home_10001"]()
+    assert scene.name == "home_10001"
