@@ -267,6 +267,7 @@ def test_benchmark_runs_and_writes_its_figures(tmp_path):
     assert written["procedural_room_precision"] == figures["procedural_room_precision"]
     assert 0.0 <= figures["room_type_accuracy_oracle_objects"] <= 1.0
     assert "room_type_accuracy_no_objects" in figures and written["houses"][0]["house"].startswith("procedural_")
+    assert figures["procedural_regions_outside"] == 0 and written["houses"][0]["n_pred_outside"] == 0
 
 
 def test_region_typing_accuracy_counts_each_type_of_a_merged_room():

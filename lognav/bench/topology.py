@@ -63,6 +63,9 @@ from ..scenes.procthor import load_procthor, procthor_houses
 from ..seeds import DEFAULT_EVAL_HOUSES
 from ..sim.camera import Camera, CameraConfig, camera_pose
 
+OUTSIDE_SHARE = 0.5
+"""A predicted region with less than this share of its cells inside the house's rooms lies outside it."""
+
 SMALL_ROOM_AREA = 2.0
 """Rooms (merged over openings) under this floor area [m^2] are scored apart too: closets, pantries, toilets."""
 
@@ -252,6 +255,11 @@ def score_house(graph, scene: Scene, shape, origin, resolution: float) -> dict:
     pred_masks = [graph.region_mask(rid, origin, resolution, shape) for rid in graph.region_ids]
     pred_types = [graph.graph.nodes[rid]["room_type"] for rid in graph.region_ids]
     out = {"n_pred_rooms": len(pred_masks)}
+    # a region mostly outside every room (free space seen through an exterior door or window)
+    house = np.zeros(shape, bool)
+    for r in scene.rooms:
+        house |= rasterize_polygon(r.polygon, origin, resolution, shape)
+    out["n_pred_outside"] = int(sum((m & house).sum() < OUTSIDE_SHARE * m.sum() for m in pred_masks if m.any()))
     for mode in ("merged", "as_given"):
         masks, types = gt_rooms(scene, origin, resolution, shape, merged=(mode == "merged"))
         iou = iou_matrix(pred_masks, masks)
@@ -419,6 +427,7 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
             agg = aggregate(sel, set_name)
             agg.pop(f"{set_name}_room_type_accuracy")
             figures.update(agg)
+            figures[f"{set_name}_regions_outside"] = sum(r["n_pred_outside"] for r in sel)
             n_small = sum(r["small_n_gt_rooms"] for r in sel)
             figures[f"{set_name}_small_rooms"] = n_small
             figures[f"{set_name}_small_room_recall"] = (sum(r["small_n_matched_rooms"] for r in sel) / n_small
@@ -448,6 +457,7 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
             "doors P/R >= 0.9, homes": bool(homes["door_precision"] >= 0.9 and homes["door_recall"] >= 0.9),
             f"rooms under {SMALL_ROOM_AREA:g} m^2 recall >= 0.8, homes":
                 bool(figures.get("homes_small_room_recall", 0) >= 0.8),
+            "no region outside the house, homes": figures.get("homes_regions_outside", 1) == 0,
         })
     payload = dict(figures)
     payload["source"] = source
@@ -464,6 +474,8 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
                       "tracks of the recording (the system's own input); *_oracle_objects: ground-truth "
                       "categories of the objects the map observed (an upper bound for the typing rule); "
                       "*_no_objects: region shape and size only.",
+        "outside": "*_regions_outside: predicted regions with less than half of their cells inside the house's "
+                   "rooms (free space seen through an exterior door or a window made a room); 0 is right.",
         "small rooms": f"merged ground-truth rooms under {SMALL_ROOM_AREA:g} m^2 (closets, pantries, toilets): "
                        "their recall, *_small_room_recall, out of *_small_rooms.",
         "homes": "the realistic homes (lognav.scenes.homes, seeds of the evaluation range): closets, en-suites, "
