@@ -60,8 +60,12 @@ from ..scenes.navigability import NavGrid
 from ..scenes.generators import generate
 from ..scenes.procedural import generate_house
 from ..scenes.procthor import load_procthor, procthor_houses
-from ..seeds import DEFAULT_EVAL_HOUSES
+from ..seeds import DEFAULT_EVAL_HOUSES, EVAL_HOUSE_SEEDS
 from ..sim.camera import Camera, CameraConfig, camera_pose
+
+HOME_HOUSES = tuple(EVAL_HOUSE_SEEDS[:20])
+"""The homes suite of the topology benchmark: twenty evaluation seeds (ten hold only ~5 rooms under
+2 m^2, too few for their recall to mean much; navigation, far dearer per house, keeps to ten)."""
 
 OUTSIDE_SHARE = 0.5
 """A predicted region with less than this share of its cells inside the house's rooms lies outside it."""
@@ -336,7 +340,7 @@ def _houses(seeds, n_procthor: int, home_seeds=()) -> list:
     return out
 
 
-def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: int = 10, home_seeds=DEFAULT_EVAL_HOUSES,
+def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: int = 10, home_seeds=HOME_HOUSES,
         source: str = "record",
         seed: int = 0, n_poses: int = 150, width: int = 320, height: int = 240, graphs_dir=None,
         progress: bool = True, cache_dir=None) -> dict:
@@ -351,8 +355,8 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
     n_procthor : int
         How many shipped ProcTHOR houses (default all ten).
     home_seeds : sequence of int
-        Realistic homes (:func:`lognav.scenes.homes.generate_home`; default the ten default
-        evaluation seeds), the ``homes`` set.
+        Realistic homes (:func:`lognav.scenes.homes.generate_home`; default :data:`HOME_HOUSES`,
+        twenty evaluation seeds), the ``homes`` set.
     source : {"record", "explore", "scan"}
         Where the observed occupancy (and the object observations) come from; see :func:`observe`.
         Only ``record`` types rooms with the image tower.
