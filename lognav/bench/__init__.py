@@ -85,6 +85,10 @@ BENCHMARKS: dict[str, BenchmarkSpec] = {spec.name: spec for spec in (
                   Figure("procedural_door_precision", 0.06), Figure("procedural_door_recall", 0.06),
                   Figure("procthor_room_precision", 0.06), Figure("procthor_room_recall", 0.06),
                   Figure("procthor_door_precision", 0.08), Figure("procthor_door_recall", 0.08),
+                  # 20 homes: ~195 rooms, ~190 doors, 17 rooms under 2 m^2 (one is 0.06)
+                  Figure("homes_room_precision", 0.02), Figure("homes_room_recall", 0.02),
+                  Figure("homes_door_precision", 0.02), Figure("homes_door_recall", 0.02),
+                  Figure("homes_small_room_recall", 0.06),
                   Figure("room_type_accuracy", 0.03), Figure("extract_time_mean_s", timing=True))),
     BenchmarkSpec(
         "encoders", "lognav.bench.encoders",
@@ -117,9 +121,10 @@ BENCHMARKS: dict[str, BenchmarkSpec] = {spec.name: spec for spec in (
         "goal localization on evaluation houses, not-found rate of absent concepts, query latency",
         quick={"houses": (10000,), "width": 160, "height": 120, "n_latency_points": 5000, "n_procthor": 0},
         # 58 / 68 / 156 goals: about two goals either way
-        headline=_rates("", _LOCALIZATION, 0.035) + (Figure("absent_not_found_rate", 0.04),
-                                                     Figure("text_correct_but_not_found_rate", 0.03),
-                                                     Figure("query_text_latency_100k_ms", timing=True))),
+        # ProcTHOR: 57 / 70 / 111 goals
+        headline=_rates("", _LOCALIZATION, 0.035) + _rates("procthor_", _LOCALIZATION, 0.035)
+        + (Figure("absent_not_found_rate", 0.04), Figure("text_correct_but_not_found_rate", 0.03),
+           Figure("procthor_text_correct_but_not_found_rate", 0.03), Figure("query_text_latency_100k_ms", timing=True))),
     BenchmarkSpec(
         "planner", "lognav.bench.planner",
         "learned local planner beside A* on the same depth frames: collision-free and reached shares, ms per call",
