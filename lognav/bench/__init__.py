@@ -12,6 +12,8 @@ from __future__ import annotations
 import importlib
 from dataclasses import dataclass, field
 
+from ..seeds import DEFAULT_EVAL_HOUSES
+
 
 @dataclass(frozen=True)
 class Figure:
@@ -166,6 +168,17 @@ BENCHMARKS: dict[str, BenchmarkSpec] = {spec.name: spec for spec in (
         headline=(Figure("figures.lognav_objectnav_sr", 0.02), Figure("figures.lognav_objectnav_spl", 0.02),
                   Figure("figures.lognav_instancenav_text_sr", 0.02), Figure("figures.lognav_instancenav_image_sr", 0.02),
                   Figure("figures.oracle_goal_all_sr", 0.02))),
+    BenchmarkSpec(
+        "navigation_homes", "lognav.bench.navigation",
+        "the navigation benchmark on the realistic homes (lognav.scenes.homes) of the evaluation seeds",
+        output="navigation_homes.json",
+        params={"variants": ("lognav", "oracle_goal"), "seeds": (), "n_procthor": 0, "home_seeds": DEFAULT_EVAL_HOUSES,
+                "output": "navigation_homes.json"},
+        quick={"home_seeds": (10000,), "episodes_per_task": 2, "variants": ("lognav",)},
+        # 200 episodes per task: 0.03 is six episodes either way
+        headline=(Figure("figures.lognav_objectnav_sr", 0.03), Figure("figures.lognav_objectnav_spl", 0.03),
+                  Figure("figures.lognav_instancenav_text_sr", 0.03), Figure("figures.lognav_instancenav_image_sr", 0.03),
+                  Figure("figures.oracle_goal_all_sr", 0.03))),
 )}
 """Every benchmark, in the order ``lognav paper`` runs them."""
 
