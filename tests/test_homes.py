@@ -12,9 +12,9 @@ from shapely.geometry import LineString, Polygon
 from shapely.ops import unary_union
 
 from lognav.categories import OBJECT_CATEGORIES, REGION_TYPES
-from lognav.errors import SceneError
+from lognav.errors import SceneError, SceneWarning
 from lognav.scenes.geometry import wall_boxes
-from lognav.scenes.homes import HomeConfig, generate_home
+from lognav.scenes.homes import HomeConfig, cut_off_rooms, generate_home
 from lognav.scenes.navigability import NavGrid
 from lognav.scenes.procedural import generate_house, unreachable_rooms
 
@@ -204,6 +204,18 @@ def test_every_room_reachable(homes):
             warnings.simplefilter("ignore")
             grid = NavGrid(scene)
         assert unreachable_rooms(scene, grid) == [], scene.name
+        assert cut_off_rooms(grid) == [], scene.name
+
+
+@pytest.mark.parametrize("seed", [10006, 9017])
+def test_a_room_cut_off_by_furniture_is_redrawn(seed):
+    """These seeds' first layouts had a room whose floor only touched the rest at a border cell
+    (the looser check passed them; NavGrid warned that the floor falls apart)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SceneWarning)  # no "falls apart" warning
+        scene = generate_home(seed)
+        grid = NavGrid(scene)
+    assert cut_off_rooms(grid) == [] and scene.metadata["attempt"] > 0
 
 
 def test_furniture_clear_of_walls_and_each_other(homes):

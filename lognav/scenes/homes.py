@@ -63,7 +63,7 @@ from .procedural import (
     unreachable_rooms,
 )
 
-__all__ = ["FURNITURE", "HOME_FURNITURE", "HomeConfig", "generate_home"]
+__all__ = ["FURNITURE", "HOME_FURNITURE", "HomeConfig", "cut_off_rooms", "generate_home"]
 
 LATTICE = 0.05
 """Grid step of every coordinate of the house-local layout [m]."""
@@ -1030,6 +1030,22 @@ def _rotate(scene: Scene, theta: float) -> None:
         obj.yaw = float(np.arctan2(np.sin(obj.yaw + theta), np.cos(obj.yaw + theta)))
 
 
+def cut_off_rooms(grid: NavGrid) -> list[str]:
+    """Ids of rooms most of whose standable floor lies off the grid's largest piece.
+
+    Stricter than :func:`lognav.scenes.procedural.unreachable_rooms`, which passes a room when any
+    cell of its polygon (a border cell shared with a neighbour, say) is in that piece; this is the
+    rule :class:`NavGrid` warns with ("the navigable floor falls apart into pieces").
+    """
+    comp = grid.largest_component
+    out = []
+    for room, mask in grid._room_masks():
+        floor = mask & grid.traversable
+        if 2 * int((floor & comp).sum()) <= int(floor.sum()):
+            out.append(room.room_id)
+    return out
+
+
 def generate_home(seed: int, n_rooms: int | None = None, config: HomeConfig | None = None) -> Scene:
     """Generate a furnished home with a realistic floor plan.
 
@@ -1089,7 +1105,7 @@ def generate_home(seed: int, n_rooms: int | None = None, config: HomeConfig | No
         except SceneError as exc:
             last_error = exc
             continue
-        problem = unreachable_rooms(scene, grid)
+        problem = unreachable_rooms(scene, grid) or cut_off_rooms(grid)
         if not problem:
             return scene
         last_error = SceneError(f"rooms {problem} not reachable")
