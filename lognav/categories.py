@@ -7,6 +7,8 @@ distractors. Structural classes (floor, wall, ...) get their own semantic ids be
 
 from __future__ import annotations
 
+import re
+
 GOAL_CATEGORIES: tuple[str, ...] = ("chair", "couch", "potted plant", "bed", "toilet", "tv")
 """The paper's six ObjectNav goal categories."""
 
@@ -95,8 +97,6 @@ def region_type(name: str) -> str:
     UnknownCategoryError
         If the label names no region type; the message lists the accepted names.
     """
-    import re
-
     key = re.sub(r"[\s_\-]+", " ", str(name).strip().lower())
     for part in [key] + key.split("/"):
         part = part.strip()

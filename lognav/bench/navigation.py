@@ -31,10 +31,8 @@ from ..eval.runner import RunnerConfig, read_records, run_house, summarize
 from ..io.cache import cache_root
 from ..planning.local_planner import LocalPlanner
 from ..provenance import provenance, write_json
-from ..scenes.generators import generate
-from ..scenes.procedural import generate_house
-from ..scenes.procthor import load_procthor, procthor_houses
 from ..seeds import DEFAULT_EVAL_HOUSES
+from .suites import house_suites
 
 PAPER_MP3D = {"objectnav": {"sr": 0.856, "spl": 0.797}, "instancenav_text": {"sr": 0.786, "spl": 0.701},
               "instancenav_image": {"sr": 0.673, "spl": 0.582}}
@@ -57,15 +55,8 @@ SUITES = (("procedural_", "procedural_"), ("procthor_", "procthor_"), ("homes_",
 
 
 def _houses(seeds, n_procthor: int, home_seeds=()) -> list:
-    out = [(f"procedural_{s}", lambda s=s: generate_house(int(s))) for s in seeds]
-    if n_procthor:
-        try:
-            paths = procthor_houses()[:n_procthor]
-        except FileNotFoundError:
-            paths = []
-        out += [(f"procthor_{p.stem}", lambda p=p: load_procthor(p)) for p in paths]
-    out += [(f"home_{s}", lambda s=s: generate(int(s), "homes")) for s in home_seeds]
-    return out
+    """``(name, loader)`` of each house (:func:`lognav.bench.suites.house_suites`)."""
+    return [(h.name, h.load) for h in house_suites(seeds, n_procthor, home_seeds)]
 
 
 def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: int = 10, episodes_per_task: int = 20,

@@ -32,9 +32,8 @@ from ..memory.query import GoalQuery, QueryConfig
 from ..pipeline import map_scene
 from ..provenance import provenance, write_json
 from ..scenes.navigability import NavGrid
-from ..scenes.procedural import generate_house
-from ..scenes.procthor import load_procthor, procthor_houses
 from ..seeds import DEFAULT_EVAL_HOUSES, TUNE_HOUSE_SEEDS
+from .suites import house_suites
 
 TUNE_HOUSES = tuple(range(9000, 9006))
 """Tuning houses of ``split="tune"`` (from :data:`lognav.seeds.TUNE_HOUSE_SEEDS`)."""
@@ -78,18 +77,12 @@ def run(out_dir="paper_results/bench", houses=None, width: int = 320, height: in
         raise ValueError(f"split='tune' takes tuning houses only ({TUNE_HOUSE_SEEDS}), got {houses}")
     t_start = time.perf_counter()
     encoder = load_encoder()
-    per_task: dict = {}
     details = {}
     latencies = {"text": [], "image": [], "point": []}
     field_logs = {}
-    scenes = [("procedural", seed, lambda seed=seed: generate_house(seed)) for seed in houses]
-    if split == "eval" and n_procthor:
-        try:
-            scenes += [("procthor", 0, lambda p=p: load_procthor(p)) for p in procthor_houses()[:n_procthor]]
-        except FileNotFoundError:
-            pass
+    scenes = house_suites(houses, n_procthor if split == "eval" else 0)
     set_of = {}
-    for set_name, seed, load in tqdm(scenes, desc=f"query bench ({split})", disable=not progress):
+    for set_name, _, seed, load in tqdm(scenes, desc=f"query bench ({split})", disable=not progress):
         scene = load()
         set_of[scene.name] = set_name
         mapped = map_scene(scene, ExplorationConfig(width=width, height=height), mapping, encoder=encoder, seed=0,
@@ -102,10 +95,6 @@ def run(out_dir="paper_results/bench", houses=None, width: int = 320, height: in
         result = evaluate_localization(scene, query, grid, seed=seed)
         details[scene.name] = {k: {"rate": v["rate"], "n": v["n"]} for k, v in result.items()}
         details[scene.name]["records"] = {k: v["records"] for k, v in result.items()}
-        if set_name == "procedural":
-            for task, v in result.items():
-                per_task.setdefault(task, []).extend([r["correct"] if task != "absent" else not r["found"]
-                                                      for r in v["records"]])
         # latency over 100k points
         big = copy(mapped.bundle)
         rng = np.random.default_rng(0)
@@ -120,22 +109,18 @@ def run(out_dir="paper_results/bench", houses=None, width: int = 320, height: in
             except Exception:  # a point goal may be rejected; its latency still counts
                 pass
             latencies[kind].append(time.perf_counter() - t0)
-    figures = {f"{task}_localization_rate": float(np.mean(v)) for task, v in per_task.items() if task != "absent"}
-    figures.update({f"{task}_goals": len(v) for task, v in per_task.items()})
-    figures["absent_not_found_rate"] = float(np.mean(per_task["absent"]))
-    figures.update({f"query_{k}_latency_100k_ms": 1000 * float(np.median(v)) for k, v in latencies.items()})
+    figures = {}
     by_category = {}
     for set_name in sorted(set(set_of.values())):
         sel = [d for name, d in details.items() if set_of[name] == set_name]
         prefix = "" if set_name == "procedural" else f"{set_name}_"
-        if set_name != "procedural":
-            for task in sel[0]["records"]:
-                recs = [r for d in sel for r in d["records"][task]]
-                if task == "absent":
-                    figures[f"{prefix}absent_not_found_rate"] = float(np.mean([not r["found"] for r in recs]))
-                else:
-                    figures[f"{prefix}{task}_localization_rate"] = float(np.mean([r["correct"] for r in recs])) if recs else float("nan")
-                figures[f"{prefix}{task}_goals"] = len(recs)
+        for task in sel[0]["records"]:
+            recs = [r for d in sel for r in d["records"][task]]
+            if task == "absent":
+                figures[f"{prefix}absent_not_found_rate"] = _share([not r["found"] for r in recs])
+            else:
+                figures[f"{prefix}{task}_localization_rate"] = _share([r["correct"] for r in recs])
+            figures[f"{prefix}{task}_goals"] = len(recs)
         text_records = [r for d in sel for task in ("objectnav", "instancenav_text") for r in d["records"][task]]
         image_records = [r for d in sel for r in d["records"]["instancenav_image"]]
         figures[f"{prefix}text_correct_but_not_found_rate"] = _share([not r["found"] for r in text_records if r["correct"]])
@@ -145,6 +130,7 @@ def run(out_dir="paper_results/bench", houses=None, width: int = 320, height: in
             for r in d["records"]["instancenav_text"]:
                 cats.setdefault(r["goal"].split(" in the ")[0].removeprefix("the "), []).append(r["correct"])
         by_category[set_name] = {c: {"rate": round(float(np.mean(v)), 4), "n": len(v)} for c, v in sorted(cats.items())}
+    figures.update({f"query_{k}_latency_100k_ms": 1000 * float(np.median(v)) for k, v in latencies.items()})
     text_records = [r for name, d in details.items() if set_of[name] == "procedural"
                     for task in ("objectnav", "instancenav_text") for r in d["records"][task]]
     absent_records = [r for name, d in details.items() if set_of[name] == "procedural" for r in d["records"]["absent"]]

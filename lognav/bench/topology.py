@@ -57,11 +57,9 @@ from ..pipeline import record_scene
 from ..provenance import provenance, write_json
 from ..scenes.model import Scene
 from ..scenes.navigability import NavGrid
-from ..scenes.generators import generate
-from ..scenes.procedural import generate_house
-from ..scenes.procthor import load_procthor, procthor_houses
 from ..seeds import DEFAULT_EVAL_HOUSES, EVAL_HOUSE_SEEDS
 from ..sim.camera import Camera, CameraConfig, camera_pose
+from .suites import house_suites
 
 HOME_HOUSES = tuple(EVAL_HOUSE_SEEDS[:20])
 """The homes suite of the topology benchmark: twenty evaluation seeds (ten hold only ~5 rooms under
@@ -259,11 +257,6 @@ def score_house(graph, scene: Scene, shape, origin, resolution: float) -> dict:
     pred_masks = [graph.region_mask(rid, origin, resolution, shape) for rid in graph.region_ids]
     pred_types = [graph.graph.nodes[rid]["room_type"] for rid in graph.region_ids]
     out = {"n_pred_rooms": len(pred_masks)}
-    # a region mostly outside every room (free space seen through an exterior door or window)
-    house = np.zeros(shape, bool)
-    for r in scene.rooms:
-        house |= rasterize_polygon(r.polygon, origin, resolution, shape)
-    out["n_pred_outside"] = int(sum((m & house).sum() < OUTSIDE_SHARE * m.sum() for m in pred_masks if m.any()))
     for mode in ("merged", "as_given"):
         masks, types = gt_rooms(scene, origin, resolution, shape, merged=(mode == "merged"))
         iou = iou_matrix(pred_masks, masks)
@@ -276,6 +269,9 @@ def score_house(graph, scene: Scene, shape, origin, resolution: float) -> dict:
         out[f"{mode}_mean_iou"] = float(np.mean([iou[i, j] for i, j in pairs])) if pairs else 0.0
         out[f"{mode}_n_type_correct"] = int(sum(pred_types[i] in types[j] for i, j in pairs))
         if mode == "merged":
+            # a region mostly outside every room (free space seen through an exterior door or window)
+            house = np.logical_or.reduce(masks) if masks else np.zeros(shape, bool)
+            out["n_pred_outside"] = int(sum((m & house).sum() < OUTSIDE_SHARE * m.sum() for m in pred_masks if m.any()))
             # rooms under SMALL_ROOM_AREA (closets, pantries, toilets) get their own recall
             small = [j for j, m in enumerate(masks) if m.sum() * resolution ** 2 < SMALL_ROOM_AREA]
             out["small_n_gt_rooms"] = len(small)
@@ -325,19 +321,8 @@ def type_accuracy_by_region(type_pairs) -> dict:
 
 # -- the benchmark -------------------------------------------------------------------------------------
 def _houses(seeds, n_procthor: int, home_seeds=()) -> list:
-    """``(set, name, loader)`` triples: the procedural houses of ``seeds`` (the original ``rows``
-    generator), the ProcTHOR houses, then the realistic homes of ``home_seeds``."""
-
-    out = [("procedural", f"procedural_{s}", lambda s=s: generate_house(s)) for s in seeds]
-    if n_procthor:
-
-        try:
-            paths = procthor_houses()[:n_procthor]
-        except FileNotFoundError:
-            paths = []
-        out += [("procthor", f"procthor_{p.stem}", lambda p=p: load_procthor(p)) for p in paths]
-    out += [("homes", f"home_{s}", lambda s=s: generate(s, "homes")) for s in home_seeds]
-    return out
+    """``(set, name, loader)`` triples (:func:`lognav.bench.suites.house_suites`)."""
+    return [(h.suite, h.name, h.load) for h in house_suites(seeds, n_procthor, home_seeds)]
 
 
 def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: int = 10, home_seeds=HOME_HOUSES,

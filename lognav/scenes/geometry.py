@@ -146,6 +146,16 @@ with a gap between them (a wall's thickness, as some floor plans are) are joined
 doors are (:func:`door_floor_patches`, :meth:`lognav.scenes.navigability.NavGrid._door_passages`)."""
 
 
+def door_passage_corners(door) -> np.ndarray:
+    """(4, 2) float, world frame [m]: the ``width x DOOR_PASSAGE_DEPTH`` rectangle across a door's
+    wall line, counter-clockwise."""
+    u = np.array([np.cos(door.yaw), np.sin(door.yaw)])
+    n = np.array([-u[1], u[0]])
+    half_w, half_d = door.width / 2, DOOR_PASSAGE_DEPTH / 2
+    return np.array([door.position[:2] + su * half_w * u + sn * half_d * n
+                     for su, sn in ((-1, -1), (1, -1), (1, 1), (-1, 1))])
+
+
 def door_floor_patches(scene: Scene, min_area: float = 1e-4) -> list:
     """Floor the rooms' polygons leave open under doors between two rooms.
 
@@ -167,11 +177,7 @@ def door_floor_patches(scene: Scene, min_area: float = 1e-4) -> list:
     for door in scene.doors:
         if sum(r is not None for r in door.rooms) < 2:
             continue  # a door to the outside adds no floor
-        u = np.array([np.cos(door.yaw), np.sin(door.yaw)])
-        n = np.array([-u[1], u[0]])
-        half_w, half_d = door.width / 2, DOOR_PASSAGE_DEPTH / 2
-        rect = Polygon([door.position[:2] + su * half_w * u + sn * half_d * n
-                        for su, sn in ((-1, -1), (1, -1), (1, 1), (-1, 1))])
+        rect = Polygon(door_passage_corners(door))
         rest = rect.difference(rooms) if rooms is not None else rect
         for piece in getattr(rest, "geoms", [rest]):
             if piece.geom_type == "Polygon" and piece.area > min_area:

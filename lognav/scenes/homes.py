@@ -1031,19 +1031,14 @@ def _rotate(scene: Scene, theta: float) -> None:
 
 
 def cut_off_rooms(grid: NavGrid) -> list[str]:
-    """Ids of rooms most of whose standable floor lies off the grid's largest piece.
+    """Ids of rooms the agent cannot reach from the main piece of floor (or cannot stand in).
 
     Stricter than :func:`lognav.scenes.procedural.unreachable_rooms`, which passes a room when any
-    cell of its polygon (a border cell shared with a neighbour, say) is in that piece; this is the
-    rule :class:`NavGrid` warns with ("the navigable floor falls apart into pieces").
+    cell of its polygon (a border cell shared with a neighbour, say) is in the largest piece; this
+    is :meth:`NavGrid.room_pieces`, the rule NavGrid warns with ("the floor falls apart").
     """
-    comp = grid.largest_component
-    out = []
-    for room, mask in grid._room_masks():
-        floor = mask & grid.traversable
-        if 2 * int((floor & comp).sum()) <= int(floor.sum()):
-            out.append(room.room_id)
-    return out
+    groups, no_floor = grid.room_pieces()
+    return sorted([r for g in groups[1:] for r in g] + no_floor)
 
 
 def generate_home(seed: int, n_rooms: int | None = None, config: HomeConfig | None = None) -> Scene:

@@ -30,7 +30,7 @@ from ..categories import STRUCTURE_CLASSES
 from ..embodiment import EMBODIMENT
 from ..errors import PoseError, SceneError, SceneWarning
 from ..grid import GridFrame
-from .geometry import DOOR_PASSAGE_DEPTH, LabelledMesh, scene_mesh
+from .geometry import LabelledMesh, door_passage_corners, scene_mesh
 from .model import Scene
 
 
@@ -139,7 +139,7 @@ class NavGrid:
             yield room, mask
 
     def _door_passages(self) -> np.ndarray:
-        """(rows, cols) bool: floor through each door between two rooms, ``DOOR_PASSAGE_DEPTH`` deep
+        """(rows, cols) bool: floor through each door between two rooms, :data:`~lognav.scenes.geometry.DOOR_PASSAGE_DEPTH` deep
         across its wall line: rooms drawn with a gap between them (a wall's thickness, as some floor
         plans are) are joined where their doors are, and nowhere else."""
         from skimage.draw import polygon as fill_polygon
@@ -148,24 +148,20 @@ class NavGrid:
         for door in self.scene.doors:
             if sum(r is not None for r in door.rooms) < 2:
                 continue  # a door to the outside adds no floor
-            u = np.array([np.cos(door.yaw), np.sin(door.yaw)])
-            n = np.array([-u[1], u[0]])
-            half_w, half_d = door.width / 2, DOOR_PASSAGE_DEPTH / 2
-            corners = np.array([door.position[:2] + su * half_w * u + sn * half_d * n
-                                for su, sn in ((-1, -1), (1, -1), (1, 1), (-1, 1))])
-            rc = self.frame.to_fractional(corners)
+            rc = self.frame.to_fractional(door_passage_corners(door))
             rr, cc = fill_polygon(rc[:, 1], rc[:, 0], self.shape)
             passages[rr, cc] = True
         return passages
 
-    def _warn_if_in_pieces(self) -> None:
-        """Warn (:class:`~lognav.errors.SceneWarning`) when the rooms' navigable floor is not one piece."""
-        import warnings
+    def room_pieces(self) -> tuple[list[tuple[str, ...]], list[str]]:
+        """Rooms grouped by the piece of traversable floor they stand on, and rooms with none.
 
+        Each room belongs to the piece holding most of its floor (pockets behind furniture are not
+        rooms). Returns ``(groups, no_floor)``: room-id tuples, the group with most rooms first (one
+        group when the agent can go everywhere), and the ids of rooms with no cell the agent can
+        stand on.
+        """
         labels, n = ndimage.label(self.traversable, structure=np.ones((3, 3)))
-        if n <= 1:
-            return
-        # each room belongs to the piece holding most of its floor (pockets behind furniture are not rooms)
         pieces: dict[int, list[str]] = {}
         no_floor = []
         for room, mask in self._room_masks():
@@ -176,6 +172,13 @@ class NavGrid:
                 continue
             pieces.setdefault(int(np.argmax(counts)), []).append(room.room_id)
         groups = sorted((tuple(sorted(v)) for v in pieces.values()), key=lambda g: (-len(g), g))
+        return groups, no_floor
+
+    def _warn_if_in_pieces(self) -> None:
+        """Warn (:class:`~lognav.errors.SceneWarning`) when the rooms' navigable floor is not one piece."""
+        import warnings
+
+        groups, no_floor = self.room_pieces()
         if len(groups) > 1:
             listed = " | ".join(", ".join(g) for g in groups)
             warnings.warn(SceneWarning(
