@@ -2,7 +2,7 @@
 
 The six ObjectNav goal categories follow habitat's MP3D ObjectNav setting as used by the paper
 (chair, couch, potted plant, bed, toilet, tv); the remaining ones are extra vocabulary and
-distractors. Structural classes (floor, wall, ...) get their own semantic ids below 10.
+distractors, together MP3D's 21 ObjectNav categories plus ``shelf``. Structural classes (floor, wall, ...) get their own semantic ids below 10.
 """
 
 from __future__ import annotations
@@ -13,9 +13,38 @@ GOAL_CATEGORIES: tuple[str, ...] = ("chair", "couch", "potted plant", "bed", "to
 """The paper's six ObjectNav goal categories."""
 
 EXTRA_CATEGORIES: tuple[str, ...] = ("sink", "table", "cabinet", "shelf")
-"""Further object vocabulary: distractors and InstanceNav targets."""
+"""Further object vocabulary: distractors and InstanceNav targets (the old procedural houses' four)."""
 
-OBJECT_CATEGORIES: tuple[str, ...] = GOAL_CATEGORIES + EXTRA_CATEGORIES
+MP3D_EXTRA_CATEGORIES: tuple[str, ...] = (
+    "picture", "cushion", "chest of drawers", "stool", "towel", "shower", "bathtub", "counter",
+    "fireplace", "gym equipment", "seating", "clothes",
+)
+"""The rest of MP3D's 21 ObjectNav categories (habitat's ``mpcat40`` goal set: chair, table, picture,
+cabinet, cushion, sofa, bed, chest_of_drawers, plant, sink, toilet, stool, towel, tv_monitor, shower,
+bathtub, counter, fireplace, gym_equipment, seating, clothes); appended after the first ten so their
+semantic ids keep their values. The old procedural generator (``rows``) never places them."""
+
+OBJECT_CATEGORIES: tuple[str, ...] = GOAL_CATEGORIES + EXTRA_CATEGORIES + MP3D_EXTRA_CATEGORIES
+"""Every object category a scene may hold."""
+
+MP3D_CATEGORIES: dict[str, str] = {
+    "chair": "chair", "table": "table", "picture": "picture", "cabinet": "cabinet", "cushion": "cushion",
+    "sofa": "couch", "bed": "bed", "chest_of_drawers": "chest of drawers", "plant": "potted plant",
+    "sink": "sink", "toilet": "toilet", "stool": "stool", "towel": "towel", "tv_monitor": "tv",
+    "shower": "shower", "bathtub": "bathtub", "counter": "counter", "fireplace": "fireplace",
+    "gym_equipment": "gym equipment", "seating": "seating", "clothes": "clothes",
+}
+"""MP3D's 21 ObjectNav category names -> ours (``sofa`` is ``couch``, ``plant`` ``potted plant``,
+``tv_monitor`` ``tv``); ``shelf`` is ours only."""
+
+CATEGORY_ALIASES: dict[str, str] = {
+    **{k.replace("_", " "): v for k, v in MP3D_CATEGORIES.items() if k.replace("_", " ") != v},
+    "tv monitor": "tv", "television": "tv", "monitor": "tv", "painting": "picture", "poster": "picture",
+    "pillow": "cushion", "dresser": "chest of drawers", "drawers": "chest of drawers", "bath": "bathtub",
+    "tub": "bathtub", "countertop": "counter", "worktop": "counter", "bench": "seating", "ottoman": "seating",
+    "treadmill": "gym equipment", "bookshelf": "shelf", "shelving unit": "shelf", "houseplant": "potted plant",
+}
+"""Other names of object categories (:func:`object_category`)."""
 
 STRUCTURE_CLASSES: dict[str, int] = {"void": 0, "floor": 1, "wall": 2, "ceiling": 3, "door": 4}
 """Semantic ids of the non-object classes; ``void`` is what a ray that hits nothing returns."""
@@ -26,10 +55,8 @@ CATEGORY_OFFSET = 10
 ROOM_TYPES: tuple[str, ...] = (
     "bedroom", "bathroom", "kitchen", "living room", "dining room", "office", "hallway",
 )
-"""Room types the image tower's captions know ("a chair in the kitchen") and the graph's room typing
-predicts: the old procedural houses' seven. A room of another region type is an object's room the
-tower was not trained on (its crops carry no room label) until the tower is retrained on
-:data:`REGION_TYPES`."""
+"""The old procedural houses' seven room types, the first of :data:`REGION_TYPES`; the graph's
+room typing predicts these from objects (and closets and separate toilets by size)."""
 
 REGION_TYPES: tuple[str, ...] = ROOM_TYPES + (
     "toilet", "closet", "entryway", "family room", "garage", "laundry room", "utility room", "porch",
@@ -76,6 +103,27 @@ def check_category(name: str) -> str:
     return _check(name, OBJECT_CATEGORIES, "object category")
 
 
+def object_category(name: str) -> str:
+    """The :data:`OBJECT_CATEGORIES` entry ``name`` means: case, ``_`` and ``-`` are ignored and
+    MP3D's names ("sofa", "tv_monitor", "chest_of_drawers") and common others ("pillow",
+    "dresser", "bench") are mapped (:data:`CATEGORY_ALIASES`).
+
+    Raises
+    ------
+    UnknownCategoryError
+        If the name is no object category; the message lists the accepted names.
+    """
+    key = re.sub(r"[\s_\-]+", " ", str(name).strip().lower())
+    if key in OBJECT_CATEGORIES:
+        return key
+    if key in CATEGORY_ALIASES:
+        return CATEGORY_ALIASES[key]
+    raise UnknownCategoryError(
+        f"unknown object category {name!r}; expected one of {', '.join(repr(v) for v in OBJECT_CATEGORIES)} "
+        f"or another name of one ({', '.join(repr(v) for v in sorted(CATEGORY_ALIASES))})"
+    )
+
+
 def check_goal_category(name: str) -> str:
     """Return ``name`` if it is one of the six ObjectNav goal categories."""
     return _check(name, GOAL_CATEGORIES, "ObjectNav goal category")
@@ -115,10 +163,9 @@ def region_type(name: str) -> str:
 
 
 def caption_room_type(region: str) -> str | None:
-    """The :data:`ROOM_TYPES` entry the image tower's captions use for ``region`` (``None``: the
-    tower has no caption for it). Only exact members map: a closet is not called a bedroom."""
-    check_room_type(region)
-    return region if region in ROOM_TYPES else None
+    """The room name the image tower's captions ("a towel in the toilet") use for ``region``:
+    every :data:`REGION_TYPES` entry is its own (the tower is trained over all of them)."""
+    return check_room_type(region)
 
 
 def semantic_id(category: str) -> int:

@@ -14,7 +14,7 @@ from .agent.loop import AgentLoopConfig
 from .embodiment import EMBODIMENT, Embodiment
 from .encoders.crops import CropConfig
 from .encoders.image_tower import TowerConfig
-from .encoders.train import TrainConfig
+from .encoders.train import ZERO_SHOT_WITHHELD, TrainConfig
 from .eval.runner import RunnerConfig
 from .explore.config import ExplorationConfig
 from .memory.alternatives import AlternativesConfig
@@ -55,6 +55,13 @@ QUERY_CONFIGS = {
     "vision_only": replace(QueryConfig(), text_weights=(("vision", 1.0),), image_weights=(("vision", 1.0),)),
 }
 """Query scoring variants (which heads answer a goal)."""
+
+TOWER_TRAINING_CONFIGS = {
+    "default": TrainConfig(),
+    # beyond the paper: zero-shot on categories the tower never saw (``lognav bench encoders``)
+    "zero_shot_withheld": replace(TrainConfig(), withheld=ZERO_SHOT_WITHHELD),
+}
+"""Image-tower training variants."""
 
 DEFAULTS = {
     "embodiment": EMBODIMENT,

@@ -21,7 +21,9 @@ from lognav.encoders.train import (
     TrainConfig,
     check_split,
     fit,
+    seen_categories,
     weights_digest,
+    without_withheld,
     zero_shot_scores,
 )
 from lognav.seeds import (
@@ -201,3 +203,49 @@ def test_tiny_training_is_deterministic():
     assert all(np.isfinite(v) for row in losses for v in row)
     assert weights_digest(model_a) == weights_digest(model_b)
     assert category_captions()[0] == "a chair"
+
+
+def test_withheld_categories_never_reach_training():
+    cfg = TrainConfig(tower=TowerConfig(input_size=32, channels=(8, 8, 16, 16), hidden=32, instance_dim=16),
+                      epochs=1, instances_per_batch=8, threads=1, workers=1, withheld=("tv", "sink"))
+    crops = _toy_crops(n_instances=40)
+    assert set(seen_categories(cfg)) == set(OBJECT_CATEGORIES) - {"tv", "sink"}
+    kept = without_withheld(crops, cfg)
+    assert len(kept) < len(crops) and not np.isin(kept.category, [OBJECT_CATEGORIES.index("tv"),
+                                                                   OBJECT_CATEGORIES.index("sink")]).any()
+    model, hist = fit(crops, cfg, progress=False)  # runs with the withheld crops dropped
+    assert np.isfinite(hist[0]["loss"])
+    with pytest.raises(ValueError, match="not object categories"):
+        seen_categories(TrainConfig(withheld=("piano",)))
+
+
+def test_zero_shot_scores_over_a_subset_of_captions():
+    class Oracle:  # embeds a crop as the caption of its (encoded) category
+        def __init__(self, crops):
+            self.crops = crops
+
+        def encode_text(self, texts):
+            return np.eye(len(OBJECT_CATEGORIES), dtype=np.float32)[[OBJECT_CATEGORIES.index(t[2:]) for t in texts]]
+
+        def encode_image(self, images):
+            return np.eye(len(OBJECT_CATEGORIES), dtype=np.float32)[[int(im[0, 0, 0]) for im in images]]
+
+    crops = _toy_crops(n_instances=30)
+    crops.images[:, 0, 0, 0] = crops.category  # the oracle reads the category off pixel (0, 0)
+    full = zero_shot_scores(Oracle(crops), crops)
+    assert full["accuracy"] == 1.0 and full["chance"] == pytest.approx(1 / len(OBJECT_CATEGORIES))
+    sub = zero_shot_scores(Oracle(crops), crops, categories=["chair", "bed", "sink"])
+    assert sub["n"] == int(np.isin(crops.category, [0, 3, 6]).sum()) and sub["accuracy"] == 1.0
+    assert sub["categories"] == ["chair", "bed", "sink"] and sub["chance"] == pytest.approx(1 / 3)
+    assert np.asarray(sub["confusion"]).shape == (3, 3)
+
+
+def test_homes_crops_are_told_apart_from_rows_crops():
+    from lognav.encoders.crops import CropConfig, house_uid
+
+    assert house_uid(1000) == 1000 and house_uid(1000, "homes") == 1_001_000
+    assert CropConfig().key() != CropConfig(generator="homes").key()
+    with pytest.raises(ValueError, match="unknown house generator"):
+        from lognav.encoders.crops import house_crops
+
+        house_crops(1000, CropConfig(generator="towers"))

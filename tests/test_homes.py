@@ -210,12 +210,30 @@ def test_every_room_reachable(homes):
 @pytest.mark.parametrize("seed", [10006, 9017])
 def test_a_room_cut_off_by_furniture_is_redrawn(seed):
     """These seeds' first layouts had a room whose floor only touched the rest at a border cell
-    (the looser check passed them; NavGrid warned that the floor falls apart)."""
+    (the looser check passed them; NavGrid warned that the floor falls apart) before the rest of
+    MP3D's categories were furnished; they stay whole."""
     with warnings.catch_warnings():
         warnings.simplefilter("error", SceneWarning)  # no "falls apart" warning
         scene = generate_home(seed)
         grid = NavGrid(scene)
-    assert cut_off_rooms(grid) == [] and scene.metadata["attempt"] > 0
+    assert cut_off_rooms(grid) == []
+
+
+def test_cut_off_rooms_finds_a_room_behind_a_blocked_door():
+    from lognav.scenes.model import SceneObject
+
+    scene = generate_home(3)
+    doors = _doors_of(scene)
+    room = next(r for r in scene.rooms if len(doors[r.room_id]) == 1 and doors[r.room_id][0].kind == "door"
+                and r.room_type != "porch")
+    door = doors[room.room_id][0]
+    # a cabinet standing in the doorway (both sides): nothing else joins the room to the house
+    scene.objects.append(SceneObject(10_000, "cabinet", room.room_id, [*door.position[:2], 0.0], door.yaw,
+                                     [door.width + 0.2, 0.8, 1.5]))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SceneWarning)
+        grid = NavGrid(scene)
+    assert room.room_id in cut_off_rooms(grid)
 
 
 def test_furniture_clear_of_walls_and_each_other(homes):
@@ -230,7 +248,7 @@ def test_furniture_clear_of_walls_and_each_other(homes):
                 p, q = wall.start + d * a, wall.start + d * b
                 pieces.append(Polygon([p - n, q - n, q + n, p + n]))
         walls = unary_union(pieces)
-        floor = [o for o in scene.objects if o.parent is None]
+        floor = [o for o in scene.objects if o.parent is None and o.position[2] == 0.0]
         shapes = [Polygon(o.footprint()) for o in floor]
         for o, s in zip(floor, shapes):
             assert s.intersection(walls).area < 1e-6, (scene.name, o.category)
@@ -238,6 +256,62 @@ def test_furniture_clear_of_walls_and_each_other(homes):
         for i, a in enumerate(shapes):
             for b in shapes[i + 1:]:
                 assert a.intersection(b).area < 1e-6
+
+
+def test_mp3d_categories_in_homes(homes):
+    counts = {}
+    for scene in homes:
+        for o in scene.objects:
+            counts[o.category] = counts.get(o.category, 0) + 1
+    # every one of MP3D's 21 categories (and shelf) occurs in seeds 0-29
+    assert set(counts) == set(OBJECT_CATEGORIES), set(OBJECT_CATEGORIES) - set(counts)
+    assert counts["picture"] >= 30 and counts["towel"] >= 10 and counts["cushion"] >= 10
+
+
+def _window_strips(scene):
+    strips = []
+    for wall in scene.walls:
+        d = (wall.end - wall.start) / wall.length
+        for s0, s1, z0, _ in wall.holes:
+            if z0 > 0.3:
+                strips.append(LineString([wall.start + d * s0, wall.start + d * s1]))
+    return strips
+
+
+def test_hung_things_sit_on_walls_above_what_stands(homes):
+    n_flat_tv = 0
+    for scene in homes:
+        walls = unary_union([LineString([w.start, w.end]) for w in scene.walls])
+        windows = _window_strips(scene)
+        standing = [o for o in scene.objects if o.position[2] == 0.0 or o.parent is not None]
+        for o in scene.objects:
+            if o.parent is not None or o.position[2] == 0.0:
+                continue
+            assert o.category in ("picture", "towel", "tv"), (scene.name, o.category)
+            n_flat_tv += o.category == "tv"
+            assert o.size[1] < 0.1 and o.position[2] + o.size[2] <= 2.6 - 0.15 + 1e-9
+            back = Polygon(o.footprint())
+            # the back is within half a wall thickness (+ 1 cm) of a wall, never over a window
+            assert back.distance(walls) <= 0.06, (scene.name, o.category)
+            assert not any(back.distance(w) < 0.05 for w in windows), (scene.name, o.category)
+            for other in standing:
+                if Polygon(other.footprint()).intersects(back):
+                    assert other.position[2] + other.size[2] <= o.position[2] + 1e-9, (scene.name, o.category)
+    assert n_flat_tv >= 3
+
+
+def test_cushions_lie_on_couch_seats(homes):
+    n = 0
+    for scene in homes:
+        for o in scene.objects:
+            if o.category != "cushion":
+                continue
+            couch = scene.object(o.parent)
+            assert couch.category == "couch"
+            assert o.position[2] == pytest.approx(couch.position[2] + couch.size[2] * 0.5)
+            assert Polygon(couch.footprint()).contains(Polygon(o.footprint()))
+            n += 1
+    assert n >= 10
 
 
 def test_bad_arguments_raise_clear_errors():

@@ -17,6 +17,7 @@ from lognav.scenes.model import Scene
 from lognav.scenes.palette import PALETTE
 from lognav.scenes.procthor import (
     ASSET_TABLE,
+    SEATS,
     asset_category,
     load_procthor,
     procthor_dir,
@@ -166,12 +167,17 @@ def test_category_mapping():
     assert asset_category("Desk_305_1") == "table"
     assert asset_category("TV_Stand_220_1") == "cabinet"
     assert asset_category("Fridge_27") == "cabinet"
-    assert asset_category("Countertop_L_8x10") == "cabinet"
-    assert asset_category("Dresser_315_1") == "cabinet"
+    assert asset_category("Countertop_L_8x10") == "counter"
+    assert asset_category("Dresser_315_1") == "chest of drawers"
     assert asset_category("Shelving_Unit_215_1") == "shelf"
+    # the rest of MP3D's categories
+    assert asset_category("Wall_Decor_Photo_1V") == "picture"
+    assert asset_category("Wall_Decor_Painting_7") == "picture"
+    assert asset_category("pillow_16") == "cushion"
+    assert asset_category("Stool_2_4") == "stool"
     # skipped
     for skipped in ("Dog_Bed_2_1", "DogBed", "Book_3", "Toilet_Paper", "Desk_Lamp_11", "RoboTHOR_desk_lamp_arstid_v",
-                    "Cellphone_4", "pillow_16", "Wall_Decor_Photo_1", "Stool_2_4"):
+                    "Cellphone_4", "Laundry_Hamper_1", "Fertility_Statue_3"):
         assert asset_category(skipped) is None, skipped
     for entry in ASSET_TABLE:
         if entry.category is not None:
@@ -186,12 +192,12 @@ def test_objects_match_file(houses):
         assert [o.instance_id for o in scene.objects] == list(range(1, len(mapped) + 1))
         skipped = sum(1 for o in _walk(raw["objects"]) if not asset_category(o["assetId"]))
         assert sum(scene.metadata["skipped_assets"].values()) == skipped
-        assert "Book" in scene.metadata["skipped_assets"] or "Wall_Decor_Photo" in scene.metadata["skipped_assets"]
+        assert "Book" in scene.metadata["skipped_assets"] or "Cellphone" in scene.metadata["skipped_assets"]
         for obj, o in zip(scene.objects, mapped):
             assert obj.category == asset_category(o["assetId"])
             # yaw = -THOR yaw, no offset
             assert math.cos(obj.yaw + math.radians(o["rotation"]["y"])) == pytest.approx(1.0, abs=1e-6)
-            if id(o) in top_level and obj.category != "tv":
+            if id(o) in top_level and obj.category not in ("tv", "picture"):
                 assert obj.position[2] == 0.0  # furniture stands on the floor
             if id(o) not in top_level and obj.parent is None:
                 # on a skipped support: keeps THOR's height
@@ -210,17 +216,21 @@ def test_object_footprints_inside_rooms(houses):
 
 
 def test_children_stand_on_parents(houses):
-    n_tv_on_stand = 0
+    n_tv_on_stand = n_cushions = 0
     for scene, _ in houses.values():
         for obj in scene.objects:
             if obj.parent is None:
                 continue
             parent = scene.object(obj.parent)
+            if obj.category == "cushion" and parent.category in SEATS:  # on the seat, not the back
+                n_cushions += 1
+                assert obj.position[2] == pytest.approx(parent.position[2] + parent.size[2] * SEATS[parent.category])
+                continue
             assert obj.position[2] == pytest.approx(parent.position[2] + parent.size[2])
             assert Polygon(parent.footprint()).buffer(1e-6).contains(Point(obj.position[:2]))
             if obj.category == "tv" and parent.source.startswith("TV_Stand"):
                 n_tv_on_stand += 1
-    assert n_tv_on_stand >= 5
+    assert n_tv_on_stand >= 5 and n_cushions >= 5
     # wall-mounted tvs keep their height
     scene, raw = houses["house_1"]
     tv = next(o for o in scene.objects if o.source == "Television_25")
@@ -410,8 +420,8 @@ def test_synthetic_nested_and_unknown_objects(tmp_path):
     house["objects"] += [
         {"assetId": "Dog_Bed_2_1", "id": "DogBed|1|2", "position": {"x": 1.0, "y": 0.15, "z": 3.0},
          "rotation": {"x": 0, "y": 0, "z": 0}},
-        # a stool (skipped) carrying a plant: the plant is still imported, at its own height
-        {"assetId": "Stool_2_4", "id": "Stool|2|3", "position": {"x": 6.0, "y": 0.3, "z": 2.0},
+        # a box (skipped) carrying a plant: the plant is still imported, at its own height
+        {"assetId": "Box_2_4", "id": "Box|2|3", "position": {"x": 6.0, "y": 0.3, "z": 2.0},
          "rotation": {"x": 0, "y": 0, "z": 0},
          "children": [{"assetId": "Houseplant_20", "id": "Houseplant|2|4", "position": {"x": 6.0, "y": 0.85, "z": 2.0},
                        "rotation": {"x": 0, "y": 0, "z": 0}}]},
@@ -438,7 +448,7 @@ def test_synthetic_nested_and_unknown_objects(tmp_path):
     sofa = scene.object(5)
     assert sofa.room_id == "room|2"
     assert Polygon(sofa.footprint()).bounds[3] <= 4.0 - 0.05 + 1e-9
-    assert scene.metadata["skipped_assets"] == {"Book": 1, "Dog_Bed": 1, "Stool": 1}
+    assert scene.metadata["skipped_assets"] == {"Book": 1, "Dog_Bed": 1, "Box": 1}
 
 
 def test_synthetic_extra_room_types_and_front_door(tmp_path):

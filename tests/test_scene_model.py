@@ -6,12 +6,14 @@ from conftest import box_room_scene
 
 from lognav.categories import (
     GOAL_CATEGORIES,
+    MP3D_CATEGORIES,
     OBJECT_CATEGORIES,
     REGION_TYPES,
     ROOM_TYPES,
     UnknownCategoryError,
     caption_room_type,
     check_category,
+    object_category,
     region_type,
     semantic_id,
     semantic_name,
@@ -27,6 +29,20 @@ def test_vocabulary_has_the_six_goals_and_the_extras():
     ids = [semantic_id(c) for c in OBJECT_CATEGORIES]
     assert len(set(ids)) == len(ids)
     assert all(semantic_name(i) == c for i, c in zip(ids, OBJECT_CATEGORIES))
+
+
+def test_mp3d_vocabulary_appended_after_the_first_ten():
+    # the first ten keep their semantic ids (old recordings and maps stay readable)
+    assert [semantic_id(c) for c in ("chair", "tv", "sink", "shelf")] == [10, 15, 16, 19]
+    assert semantic_id("picture") == 20 and len(OBJECT_CATEGORIES) == 22
+    assert set(MP3D_CATEGORIES.values()) | {"shelf"} == set(OBJECT_CATEGORIES)
+    assert len(MP3D_CATEGORIES) == 21
+    for name, ours in (("sofa", "couch"), ("tv_monitor", "tv"), ("Chest_of_Drawers", "chest of drawers"),
+                       ("plant", "potted plant"), ("Gym-Equipment", "gym equipment"), ("pillow", "cushion"),
+                       ("dresser", "chest of drawers"), ("bench", "seating"), ("stool", "stool")):
+        assert object_category(name) == ours, name
+    with pytest.raises(UnknownCategoryError, match="unknown object category 'piano'.*'sofa'"):
+        object_category("piano")
 
 
 def test_unknown_category_is_a_clear_error():
@@ -48,8 +64,8 @@ def test_region_types_are_mp3d_home_regions_and_names_map_to_them():
     with pytest.raises(UnknownCategoryError, match="unknown room type 'ballroom'.*'closet'.*'pantry'"):
         region_type("ballroom")
     assert Room("c", "closet", [[0, 0], [1, 0], [1, 1], [0, 1]]).room_type == "closet"
-    # the tower's captions know only ROOM_TYPES: a closet gets no caption room, not a wrong one
-    assert caption_room_type("closet") is None and caption_room_type("kitchen") == "kitchen"
+    # the tower is trained over every region type: a closet is its own caption room
+    assert caption_room_type("closet") == "closet" and caption_room_type("kitchen") == "kitchen"
     with pytest.raises(UnknownCategoryError):
         Room("x", "ballroom", [[0, 0], [1, 0], [1, 1], [0, 1]])
 

@@ -29,16 +29,25 @@ from pathlib import Path
 
 import numpy as np
 
-from ..categories import OBJECT_CATEGORIES, ROOM_TYPES
+from ..categories import OBJECT_CATEGORIES, REGION_TYPES
 from ..io.cache import cache_dir as cache_folder
 from ..provenance import code_digest
 from ..scenes.navigability import NavGrid
-from ..scenes.procedural import generate_house
+from ..scenes.generators import GENERATORS, generate
 from ..sim.camera import AGENT_CAMERA_HEIGHT, Camera, CameraConfig, camera_pose
 from ..sim.views import goal_view_pose
 
 CROP_VERSION = 1
 """Bump when the rendering or cropping rule changes; invalidates the crop cache."""
+
+HOUSE_ID_OFFSET = {"rows": 0, "homes": 1_000_000}
+"""Added to a house's seed in :attr:`CropSet.house`, so that houses of two generators with one seed
+stay apart (rows house 1000 is ``1000``, homes house 1000 is ``1001000``)."""
+
+
+def house_uid(seed: int, generator: str = "rows") -> int:
+    """The :attr:`CropSet.house` value of house ``seed`` of ``generator``."""
+    return int(seed) + HOUSE_ID_OFFSET[generator]
 
 
 def default_cache_dir() -> Path:
@@ -52,19 +61,21 @@ def caption(category: str, room_type: str | None = None) -> str:
 
 
 def category_captions() -> list[str]:
-    """``"a {category}"`` for the ten :data:`~lognav.categories.OBJECT_CATEGORIES`, in order."""
+    """``"a {category}"`` for every one of :data:`~lognav.categories.OBJECT_CATEGORIES`, in order."""
     return [caption(c) for c in OBJECT_CATEGORIES]
 
 
 def room_captions() -> list[str]:
-    """``"a {category} in the {room}"``, row-major over (category, room type): 10 x 7 captions."""
-    return [caption(c, r) for c in OBJECT_CATEGORIES for r in ROOM_TYPES]
+    """``"a {category} in the {room}"``, row-major over (category, room type)."""
+    return [caption(c, r) for c in OBJECT_CATEGORIES for r in REGION_TYPES]
 
 
 @dataclass(frozen=True)
 class CropConfig:
     """How crops are rendered and cut out."""
 
+    generator: str = "rows"
+    """Procedural generator of the houses (:data:`lognav.scenes.generators.GENERATORS`)."""
     size: int = 64
     """Side of the square crop [px]."""
     render_width: int = 320
@@ -101,7 +112,10 @@ class CropConfig:
     def key(self) -> str:
         """Short hash naming the cache folder of this configuration and of the code that renders it."""
 
-        text = json.dumps({"version": CROP_VERSION, "code": code_digest(), **asdict(self)}, sort_keys=True)
+        fields = asdict(self)
+        if fields["generator"] == "rows":
+            del fields["generator"]  # the key of the rows houses' crops is what it was before homes
+        text = json.dumps({"version": CROP_VERSION, "code": code_digest(), **fields}, sort_keys=True)
         return hashlib.sha1(text.encode()).hexdigest()[:12]
 
 
@@ -115,11 +129,12 @@ class CropSet:
     category : (n,) int
         Index into :data:`~lognav.categories.OBJECT_CATEGORIES`.
     room : (n,) int
-        Index into :data:`~lognav.categories.ROOM_TYPES` of the object's room (-1: unknown).
+        Index into :data:`~lognav.categories.REGION_TYPES` of the object's room (-1: unknown); the
+        first seven are :data:`~lognav.categories.ROOM_TYPES`, as before the homes existed.
     instance : (n,) int
         Instance id within its house.
     house : (n,) int
-        House seed.
+        House: its seed plus :data:`HOUSE_ID_OFFSET` of its generator (:func:`house_uid`).
     view : (n,) int
         Index of the rendered frame within its house (crops of one frame share it).
     target : (n,) bool
@@ -310,7 +325,7 @@ def _room_index(scene, obj) -> int:
     if obj.room_id is None:
         return -1
     try:
-        return ROOM_TYPES.index(scene.room(obj.room_id).room_type)
+        return REGION_TYPES.index(scene.room(obj.room_id).room_type)
     except (KeyError, ValueError):
         return -1
 
@@ -321,18 +336,20 @@ def house_crops(seed: int, config: CropConfig | None = None, scene=None, grid=No
     Parameters
     ----------
     seed : int
-        House seed (:func:`lognav.scenes.procedural.generate_house`); also seeds the viewpoints,
-        so the result is a pure function of ``seed`` and ``config``.
+        House seed (of ``config.generator``, :func:`lognav.scenes.generators.generate`); also seeds
+        the viewpoints, so the result is a pure function of ``seed`` and ``config``.
     config : CropConfig
     scene, grid : Scene, NavGrid, optional
-        Reused if given (``scene`` must then be ``generate_house(seed)``).
+        Reused if given (``scene`` must then be ``generate(seed, config.generator)``).
 
     Returns
     -------
     CropSet
     """
     cfg = config or CropConfig()
-    scene = scene if scene is not None else generate_house(seed)
+    if cfg.generator not in GENERATORS:
+        raise ValueError(f"unknown house generator {cfg.generator!r}; expected one of {', '.join(GENERATORS)}")
+    scene = scene if scene is not None else generate(seed, cfg.generator)
     grid = grid if grid is not None else NavGrid(scene)
     camera = Camera(scene, CameraConfig(width=cfg.render_width, height=cfg.render_height, hfov_deg=cfg.hfov_deg))
     rng = np.random.default_rng([int(seed), 7_919])  # 7919: salt, so viewpoints differ from episode draws
@@ -379,7 +396,7 @@ def house_crops(seed: int, config: CropConfig | None = None, scene=None, grid=No
                 rows["category"].append(OBJECT_CATEGORIES.index(other.category))
                 rows["room"].append(_room_index(scene, other))
                 rows["instance"].append(iid)
-                rows["house"].append(int(seed))
+                rows["house"].append(house_uid(seed, cfg.generator))
                 rows["view"].append(n_views)
                 rows["target"].append(iid == obj.instance_id)
                 rows["pixels"].append(pixels)
@@ -391,7 +408,7 @@ def house_crops(seed: int, config: CropConfig | None = None, scene=None, grid=No
         return CropSet.empty(cfg.size)
     dtypes = {"images": np.uint8, "target": bool, "distance": np.float32, "in_frame": np.float32, "fill": np.float32}
     return CropSet(*(np.asarray(rows[f], dtype=dtypes.get(f, np.int32)) for f in CropSet.FIELDS),
-                   meta={"houses": [int(seed)], "n_views": n_views})
+                   meta={"houses": [house_uid(seed, cfg.generator)], "n_views": n_views})
 
 
 def _save_npz(path: Path, crops: CropSet) -> None:
@@ -465,7 +482,8 @@ def load_crops(seeds, config: CropConfig | None = None, cache_dir="default", wor
             parts = list(tqdm(pool.imap(_cached_house, jobs), total=len(jobs), desc=desc, disable=not progress))
     else:
         parts = [_cached_house(j) for j in tqdm(jobs, desc=desc, disable=not progress)]
-    return CropSet.concat(parts, meta={"houses": seeds, "config": asdict(cfg), "key": cfg.key()})
+    return CropSet.concat(parts, meta={"houses": [house_uid(s, cfg.generator) for s in seeds],
+                                       "config": asdict(cfg), "key": cfg.key()})
 
 
 def goal_view_crop(scene, grid, instance_id: int, rng, config: CropConfig | None = None, camera=None):
@@ -510,7 +528,9 @@ def house_goal_crops(seed: int, config: CropConfig | None = None, scene=None, gr
         ``target`` is True, ``view`` is -1, ``distance`` the camera's distance [m].
     """
     cfg = config or CropConfig()
-    scene = scene if scene is not None else generate_house(seed)
+    if cfg.generator not in GENERATORS:
+        raise ValueError(f"unknown house generator {cfg.generator!r}; expected one of {', '.join(GENERATORS)}")
+    scene = scene if scene is not None else generate(seed, cfg.generator)
     grid = grid if grid is not None else NavGrid(scene)
     camera = Camera(scene, CameraConfig(width=cfg.render_width, height=cfg.render_height, hfov_deg=cfg.hfov_deg))
     counts = {}
@@ -534,7 +554,7 @@ def house_goal_crops(seed: int, config: CropConfig | None = None, scene=None, gr
         rows["category"].append(OBJECT_CATEGORIES.index(obj.category))
         rows["room"].append(_room_index(scene, obj))
         rows["instance"].append(obj.instance_id)
-        rows["house"].append(int(seed))
+        rows["house"].append(house_uid(seed, cfg.generator))
         rows["view"].append(-1)
         rows["target"].append(True)
         rows["pixels"].append(pixels)
@@ -545,4 +565,4 @@ def house_goal_crops(seed: int, config: CropConfig | None = None, scene=None, gr
         return CropSet.empty(cfg.size)
     dtypes = {"images": np.uint8, "target": bool, "distance": np.float32, "in_frame": np.float32, "fill": np.float32}
     return CropSet(*(np.asarray(rows[f], dtype=dtypes.get(f, np.int32)) for f in CropSet.FIELDS),
-                   meta={"houses": [int(seed)]})
+                   meta={"houses": [house_uid(seed, cfg.generator)]})

@@ -3,7 +3,8 @@
 Command: ``python -m lognav.encoders.train`` (also ``lognav train image-tower``) writes
 ``data/image_tower.pt`` and ``data/image_tower_log.json``.
 
-Data: instance crops (:mod:`lognav.encoders.crops`) of procedural houses drawn from
+Data: instance crops (:mod:`lognav.encoders.crops`) of procedural houses of both generators
+(``rows``, the old one, and ``homes``, which alone has the rest of MP3D's categories) drawn from
 :data:`~lognav.seeds.TRAIN_HOUSE_SEEDS` only. The epoch kept is chosen on
 :data:`~lognav.seeds.TUNE_HOUSE_SEEDS` houses; final scores are reported on
 :data:`~lognav.seeds.EVAL_HOUSE_SEEDS` houses, which training never sees.
@@ -11,9 +12,9 @@ Data: instance crops (:mod:`lognav.encoders.crops`) of procedural houses drawn f
 Loss (per batch of ``P`` instances x 2 crops of each):
 
 * caption term -- LiT with a frozen text tower over a closed caption vocabulary: cross-entropy of
-  ``scale * <image embedding, text embedding>`` over the ten ``"a {category}"`` captions
-  (class-balanced), plus ``room_caption_weight`` x the same over the seventy
-  ``"a {category} in the {room}"`` captions; ``scale`` is CLIP's learnable temperature
+  ``scale * <image embedding, text embedding>`` over the ``"a {category}"`` captions
+  (class-balanced), plus ``room_caption_weight`` x the same over the
+  ``"a {category} in the {room}"`` captions (category x :data:`~lognav.categories.REGION_TYPES`); ``scale`` is CLIP's learnable temperature
   (initialised at 1/0.07, clamped at 100). Classifying against the fixed caption set is
   Topo-Field's same-label masking taken to the limit: two crops with one caption are never
   negatives of each other.
@@ -26,7 +27,7 @@ grey, brightness, contrast) drawn per *instance*, the same for both of its crops
 head learns shape (colour is no cue by design) while the instance head may still use colour.
 
 Evaluation (:func:`zero_shot_scores`, :func:`instance_scores`): zero-shot accuracy of crops over
-the ten ``"a {category}"`` captions; image-goal retrieval top-1 -- the crop of an image-goal view
+the ``"a {category}"`` captions; image-goal retrieval top-1 -- the crop of an image-goal view
 of an instance (:func:`lognav.encoders.crops.house_goal_crops`) against the crops of every
 instance of its category in its house, the instance scoring the best cosine of its crops winning.
 """
@@ -42,10 +43,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..categories import OBJECT_CATEGORIES, ROOM_TYPES
+from ..categories import OBJECT_CATEGORIES, REGION_TYPES
 from ..provenance import provenance, write_json
 from ..seeds import EVAL_HOUSE_SEEDS, TRAIN_HOUSE_SEEDS, TUNE_HOUSE_SEEDS, split_of
-from .crops import CropConfig, CropSet, category_captions, load_crops, room_captions
+from .crops import CropConfig, CropSet, caption, category_captions, load_crops, room_captions
 from .image_tower import (
     DEFAULT_WEIGHTS,
     LitSbertEncoder,
@@ -56,6 +57,10 @@ from .image_tower import (
 from .text import encode_text
 
 DEFAULT_LOG = DEFAULT_WEIGHTS.with_name("image_tower_log.json")
+ZERO_SHOT_WITHHELD: tuple[str, ...] = ("stool", "bathtub", "fireplace", "clothes")
+"""Categories the zero-shot ablation's tower never sees (``TrainConfig.withheld``, scored by
+``lognav bench encoders``): none is an ObjectNav goal, each has a distinct shape and a plain
+English name the text tower knows."""
 MAX_WEIGHTS_BYTES = 20 * 1024 * 1024
 """The shipped weights must stay under 20 MB."""
 
@@ -64,13 +69,20 @@ MAX_WEIGHTS_BYTES = 20 * 1024 * 1024
 class TrainConfig:
     """Everything that determines the trained tower (the paper-default run)."""
 
-    train_houses: int = 240
-    """Houses used for training: the first ones of ``TRAIN_HOUSE_SEEDS``."""
+    generators: tuple = ("rows", "homes")
+    """House generators the crops come from (:data:`lognav.scenes.generators.GENERATORS`); each
+    gives the house counts below. Only ``homes`` places the rest of MP3D's categories."""
+    train_houses: int = 160
+    """Houses per generator used for training: the first ones of ``TRAIN_HOUSE_SEEDS``."""
     tune_houses: int = 16
-    """Houses for choosing the epoch kept: the first ones of ``TUNE_HOUSE_SEEDS``."""
+    """Houses per generator for choosing the epoch kept: the first ones of ``TUNE_HOUSE_SEEDS``."""
     eval_houses: int = 20
-    """Houses for the final scores in the log: the first ones of ``EVAL_HOUSE_SEEDS`` (these
-    include ``DEFAULT_EVAL_HOUSES``)."""
+    """Houses per generator for the final scores in the log: the first ones of
+    ``EVAL_HOUSE_SEEDS`` (these include ``DEFAULT_EVAL_HOUSES``)."""
+    withheld: tuple = ()
+    """Categories kept out of training and epoch selection altogether (their crops dropped, their
+    captions out of the softmax): the zero-shot ablation's tower, scored on them by
+    ``lognav bench encoders``. Empty for the shipped tower."""
     crops: CropConfig = field(default_factory=CropConfig)
     """How crops are rendered."""
     tower: TowerConfig = field(default_factory=TowerConfig)
@@ -84,7 +96,7 @@ class TrainConfig:
     weight_decay: float = 0.02
     """AdamW weight decay (conv and linear weights only)."""
     scale_lr_factor: float = 25.0
-    """The logit scale learns this many times faster than the weights: the ten caption embeddings
+    """The logit scale learns this many times faster than the weights: the caption embeddings
     are close to each other (cosine 0.2-0.6), so the scale must rise well above its 1/0.07 start
     for the softmax to separate them."""
     room_caption_weight: float = 0.5
@@ -115,7 +127,7 @@ class TrainConfig:
     """Processes rendering crops (results do not depend on it)."""
 
     def seeds(self) -> dict:
-        """House seeds of the three splits."""
+        """House seeds of the three splits (per generator)."""
         return {"train": list(TRAIN_HOUSE_SEEDS[:self.train_houses]),
                 "tune": list(TUNE_HOUSE_SEEDS[:self.tune_houses]),
                 "eval": list(EVAL_HOUSE_SEEDS[:self.eval_houses])}
@@ -129,31 +141,42 @@ def check_split(seeds, split: str) -> None:
 
 
 # -- evaluation --------------------------------------------------------------------------------------
-def zero_shot_scores(encoder, crops: CropSet) -> dict:
-    """Zero-shot category accuracy of crops over the ten ``"a {category}"`` captions.
+def zero_shot_scores(encoder, crops: CropSet, categories=None) -> dict:
+    """Zero-shot category accuracy of crops over the ``"a {category}"`` captions.
 
     Parameters
     ----------
     encoder : Encoder
     crops : CropSet
+    categories : sequence of str, optional
+        The captions competing (default: all of :data:`OBJECT_CATEGORIES`); crops of other
+        categories are left out. ``chance`` is ``1 / len(categories)``.
 
     Returns
     -------
     dict
         ``accuracy`` (over crops), ``balanced_accuracy`` (mean over categories present),
-        ``per_category`` (category -> accuracy), ``confusion`` (10 x 10 counts, rows = truth),
-        ``n``.
+        ``per_category`` (category -> accuracy), ``confusion`` (k x k counts over ``categories``,
+        rows = truth), ``categories``, ``chance``, ``n``.
     """
-    text = encoder.encode_text(category_captions())
-    emb = encoder.encode_image(list(crops.images))
-    pred = np.argmax(emb @ text.T, axis=1)
-    k = len(OBJECT_CATEGORIES)
+    names = list(OBJECT_CATEGORIES if categories is None else categories)
+    cat_ids = np.array([OBJECT_CATEGORIES.index(c) for c in names])
+    keep = np.isin(crops.category, cat_ids)
+    position = {int(c): i for i, c in enumerate(cat_ids)}
+    truth = np.array([position[int(c)] for c in crops.category[keep]], dtype=int)
+    k = len(names)
     confusion = np.zeros((k, k), int)
-    np.add.at(confusion, (crops.category, pred), 1)
-    per = {OBJECT_CATEGORIES[c]: float(confusion[c, c] / confusion[c].sum()) for c in range(k) if confusion[c].sum()}
-    return {"accuracy": float(np.mean(pred == crops.category)) if len(crops) else float("nan"),
+    if keep.any():
+        text = encoder.encode_text([caption(c) for c in names])
+        emb = encoder.encode_image([im for im, kp in zip(crops.images, keep) if kp])
+        pred = np.argmax(emb @ text.T, axis=1)
+        np.add.at(confusion, (truth, pred), 1)
+    per = {names[c]: float(confusion[c, c] / confusion[c].sum()) for c in range(k) if confusion[c].sum()}
+    n = int(keep.sum())
+    return {"accuracy": float(np.trace(confusion) / n) if n else float("nan"),
             "balanced_accuracy": float(np.mean(list(per.values()))) if per else float("nan"),
-            "per_category": per, "confusion": confusion.tolist(), "n": int(len(crops))}
+            "per_category": per, "confusion": confusion.tolist(), "categories": names,
+            "chance": 1.0 / k, "n": n}
 
 
 def instance_scores(encoder, gallery: CropSet, queries: CropSet) -> dict:
@@ -201,9 +224,11 @@ def instance_scores(encoder, gallery: CropSet, queries: CropSet) -> dict:
             "per_category": {c: float(np.mean(v)) for c, v in sorted(per.items())}}
 
 
-def evaluate(encoder, crops: CropSet, goals: CropSet) -> dict:
-    """Both scores on one split: ``{"zero_shot": ..., "instance": ...}``."""
-    return {"zero_shot": zero_shot_scores(encoder, crops), "instance": instance_scores(encoder, crops, goals)}
+def evaluate(encoder, crops: CropSet, goals: CropSet, categories=None) -> dict:
+    """Both scores on one split: ``{"zero_shot": ..., "instance": ...}`` (``categories``: see
+    :func:`zero_shot_scores`)."""
+    return {"zero_shot": zero_shot_scores(encoder, crops, categories),
+            "instance": instance_scores(encoder, crops, goals)}
 
 
 def selection_score(scores: dict) -> float:
@@ -215,7 +240,21 @@ def selection_score(scores: dict) -> float:
 # -- training ---------------------------------------------------------------------------------------
 def _caption_targets(crops: CropSet) -> np.ndarray:
     """Index into :func:`room_captions` of each crop (-1 where the room is unknown)."""
-    return np.where(crops.room >= 0, crops.category * len(ROOM_TYPES) + crops.room, -1)
+    return np.where(crops.room >= 0, crops.category * len(REGION_TYPES) + crops.room, -1)
+
+
+def seen_categories(config: "TrainConfig") -> list[str]:
+    """The categories a tower trained with ``config`` learns (all but ``config.withheld``)."""
+    unknown = [c for c in config.withheld if c not in OBJECT_CATEGORIES]
+    if unknown:
+        raise ValueError(f"withheld categories {unknown} are not object categories")
+    return [c for c in OBJECT_CATEGORIES if c not in config.withheld]
+
+
+def without_withheld(crops: CropSet, config: "TrainConfig") -> CropSet:
+    """``crops`` less those of ``config.withheld`` categories."""
+    banned = [OBJECT_CATEGORIES.index(c) for c in config.withheld]
+    return crops.subset(~np.isin(crops.category, banned)) if banned else crops
 
 
 def _batches(crops: CropSet, per_batch: int, rng: np.random.Generator) -> list[np.ndarray]:
@@ -308,9 +347,15 @@ def fit(train: CropSet, config: TrainConfig, tune: tuple[CropSet, CropSet] | Non
     rng = np.random.default_rng(config.seed)
     gen = torch.Generator().manual_seed(config.seed)
     model = build_tower(config.tower)
-    text_cat = torch.from_numpy(encode_text(category_captions()))
-    text_room = torch.from_numpy(encode_text(room_captions()))
-    counts = np.bincount(train.category, minlength=len(OBJECT_CATEGORIES)).astype(float)
+    # withheld categories' captions never compete: to the tower they do not exist
+    seen = np.array([OBJECT_CATEGORIES.index(c) for c in seen_categories(config)])
+    train = without_withheld(train, config)
+    remap = np.full(len(OBJECT_CATEGORIES), -1)
+    remap[seen] = np.arange(len(seen))
+    text_cat = torch.from_numpy(encode_text([category_captions()[k] for k in seen]))
+    room_ids = np.array([k * len(REGION_TYPES) + r for k in seen for r in range(len(REGION_TYPES))])
+    text_room = torch.from_numpy(encode_text([room_captions()[i] for i in room_ids]))
+    counts = np.bincount(remap[train.category], minlength=len(seen)).astype(float)
     weights = np.where(counts > 0, (counts[counts > 0].mean() / np.maximum(counts, 1)) ** config.class_balance, 0.0)
     weights = torch.tensor(weights, dtype=torch.float32)
     decay = [p for n, p in model.named_parameters() if p.ndim > 1]
@@ -321,8 +366,11 @@ def fit(train: CropSet, config: TrainConfig, tune: tuple[CropSet, CropSet] | Non
                             lr=config.lr)
     model = model.to(memory_format=torch.channels_last)  # faster convolutions on the CPU
     images = torch.from_numpy(_resized(train.images, config.tower.input_size))  # uint8, converted per batch
-    category = torch.from_numpy(train.category.astype(np.int64))
-    room_target = torch.from_numpy(_caption_targets(train).astype(np.int64))
+    category = torch.from_numpy(remap[train.category].astype(np.int64))
+    room_remap = np.full(len(room_captions()), -1)
+    room_remap[room_ids] = np.arange(len(room_ids))
+    targets = _caption_targets(train)
+    room_target = torch.from_numpy(np.where(targets >= 0, room_remap[targets], -1).astype(np.int64))
     steps_per_epoch = len(_batches(train, config.instances_per_batch, np.random.default_rng(0)))
     total = max(1, steps_per_epoch * config.epochs)
     warm = max(1, steps_per_epoch)
@@ -372,7 +420,8 @@ def fit(train: CropSet, config: TrainConfig, tune: tuple[CropSet, CropSet] | Non
                   "steps": len(batches)}
         model.eval()
         if tune is not None:
-            scores = evaluate(LitSbertEncoder(model=model), *tune)
+            scores = evaluate(LitSbertEncoder(model=model), *(without_withheld(t, config) for t in tune),
+                              categories=seen_categories(config))
             record["tune_zero_shot_balanced"] = round(scores["zero_shot"]["balanced_accuracy"], 6)
             record["tune_zero_shot"] = round(scores["zero_shot"]["accuracy"], 6)
             record["tune_instance_top1"] = round(scores["instance"]["top1"], 6)
@@ -432,12 +481,16 @@ def train(config: TrainConfig | None = None, out=DEFAULT_WEIGHTS, log=DEFAULT_LO
     try:
         durations = {}
         t0 = time.perf_counter()
-        kw = dict(config=cfg.crops, cache_dir=cache_dir, workers=cfg.workers, progress=progress)
-        train_crops = load_crops(seeds["train"], desc="train crops", **kw)
-        tune_crops = load_crops(seeds["tune"], desc="tune crops", **kw)
-        tune_goals = load_crops(seeds["tune"], desc="tune goal crops", kind="goal", **kw)
-        eval_crops = load_crops(seeds["eval"], desc="eval crops", **kw)
-        eval_goals = load_crops(seeds["eval"], desc="eval goal crops", kind="goal", **kw)
+        def load(split, kind="house"):
+            return CropSet.concat([
+                load_crops(seeds[split], config=replace(cfg.crops, generator=g), cache_dir=cache_dir,
+                           workers=cfg.workers, progress=progress, kind=kind,
+                           desc=f"{split} {'goal ' if kind == 'goal' else ''}crops ({g})")
+                for g in cfg.generators])
+
+        train_crops = load("train")
+        tune_crops, tune_goals = load("tune"), load("tune", "goal")
+        eval_crops, eval_goals = load("eval"), load("eval", "goal")
         durations["render_crops"] = round(time.perf_counter() - t0, 2)
         t1 = time.perf_counter()
         model, history = fit(train_crops, cfg, tune=(tune_crops, tune_goals), progress=progress)
@@ -494,13 +547,16 @@ def main(argv=None) -> int:
     p.add_argument("--threads", type=int, default=defaults.threads)
     p.add_argument("--workers", type=int, default=defaults.workers)
     p.add_argument("--seed", type=int, default=defaults.seed)
+    p.add_argument("--withheld", default="", help="comma-separated categories kept out of training "
+                   "(the zero-shot ablation; the shipped tower withholds none)")
     p.add_argument("--out", default=str(DEFAULT_WEIGHTS))
     p.add_argument("--log", default=str(DEFAULT_LOG))
     p.add_argument("--no-cache", action="store_true", help="render crops without the .cache/ crop cache")
     args = p.parse_args(argv)
     cfg = replace(defaults, train_houses=args.train_houses, tune_houses=args.tune_houses,
                   eval_houses=args.eval_houses, epochs=args.epochs, threads=args.threads,
-                  workers=args.workers, seed=args.seed)
+                  workers=args.workers, seed=args.seed,
+                  withheld=tuple(c.strip() for c in args.withheld.split(",") if c.strip()))
     result = train(cfg, out=args.out, log=args.log, cache_dir=None if args.no_cache else "default")
     ev = result["scores"]["eval"]
     print(json.dumps({"weights": args.out, "log": args.log,

@@ -11,8 +11,9 @@ import os
 from pathlib import Path
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
-KINDS = ("recordings", "maps", "encoders/crops", "paper")
-"""The sub-folders: exploration recordings, map bundles, image-tower crops, ``lognav paper`` keys."""
+KINDS = ("recordings", "maps", "encoders/crops", "encoders/towers", "paper")
+"""The sub-folders: exploration recordings, map bundles, image-tower crops, towers trained by
+benchmarks (the zero-shot ablation's), ``lognav paper`` keys."""
 
 
 def cache_root(root=None) -> Path:

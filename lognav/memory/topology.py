@@ -69,6 +69,19 @@ CATEGORY_EVIDENCE: dict[str, dict[str, float]] = {
     "cabinet": {"kitchen": 1.0, "bedroom": 0.4, "bathroom": 0.2},
     "shelf": {"office": 1.0, "living room": 0.4},
     "potted plant": {},
+    # the rest of MP3D's categories (realistic homes only)
+    "bathtub": {"bathroom": 4.0},
+    "shower": {"bathroom": 4.0},
+    "towel": {"bathroom": 1.0},
+    "counter": {"kitchen": 3.0},
+    "stool": {"kitchen": 1.0},
+    "chest of drawers": {"bedroom": 1.5, "dining room": 0.3},
+    "fireplace": {"living room": 2.0},
+    "cushion": {"living room": 1.0, "bedroom": 0.3},
+    "seating": {"hallway": 0.5, "living room": 0.3, "bedroom": 0.3},
+    "clothes": {"closet": 2.0, "bedroom": 0.5},
+    "picture": {},
+    "gym equipment": {},
 }
 """Category -> room type -> score added per observed instance (weighted by its confidence)."""
 

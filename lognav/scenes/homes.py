@@ -43,7 +43,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from shapely.geometry import Polygon
+from shapely.geometry import LineString, Polygon
 from shapely.geometry.polygon import orient
 from shapely.ops import unary_union
 
@@ -58,8 +58,6 @@ from .procedural import (
     _atomic_walls,
     _door_keep_out,
     _furnish,
-    _Furnisher,
-    _size,
     unreachable_rooms,
 )
 
@@ -144,35 +142,85 @@ class HomeConfig:
     """Sub-seeds tried before giving up on a valid, reachable layout."""
 
 
-# -- furniture of the region types the old generator does not have -----------------------------------
+# -- furniture --------------------------------------------------------------------------------------
+# (category, probability, count range, placement). Placements: "wall" (back to a wall), "corner",
+# "center" (dining set), "front" (coffee table), "mounted" (hung on a wall: pictures, towels, flat
+# TVs), "on:HOST" (cushions on a couch), "front:HOST" (stools at a counter). "tv" with "wall" stands
+# on a cabinet or on its own stand, as in the old generator; a flat TV on the wall is "mounted".
+_OLD_EXTRA = {
+    "bedroom": [("chest of drawers", 0.5, (1, 1), "wall"), ("clothes", 0.3, (1, 1), "wall"),
+                ("seating", 0.25, (1, 1), "wall"), ("picture", 0.6, (1, 2), "mounted"),
+                ("tv", 0.15, (1, 1), "mounted")],
+    "living room": [("cushion", 0.8, (1, 3), "on:couch"), ("seating", 0.3, (1, 1), "wall"),
+                    ("picture", 0.8, (1, 3), "mounted")],
+    "dining room": [("chest of drawers", 0.2, (1, 1), "wall"), ("picture", 0.7, (1, 2), "mounted")],
+    "office": [("gym equipment", 0.15, (1, 1), "wall"), ("picture", 0.5, (1, 1), "mounted")],
+    "hallway": [("seating", 0.2, (1, 1), "wall"), ("picture", 0.6, (1, 2), "mounted")],
+}
+_OLD_FIRST = {
+    # what needs a long free wall or a corner goes before the old lists fill them
+    "bathroom": [("shower", 0.5, (1, 1), "corner"), ("toilet", 1.0, (1, 1), "wall"),
+                 ("bathtub", 0.45, (1, 1), "wall"), ("towel", 0.9, (1, 2), "mounted")],
+    "kitchen": [("counter", 0.9, (1, 2), "wall"), ("stool", 0.5, (2, 3), "front:counter"),
+                ("picture", 0.2, (1, 1), "mounted")],
+    "living room": [("fireplace", 0.35, (1, 1), "wall")],
+}
 HOME_FURNITURE = {
-    # (category, probability, count range, placement); placements "wall" and "corner" only
-    "closet": [("shelf", 0.8, (1, 1), "wall"), ("cabinet", 0.4, (1, 1), "wall")],
-    "toilet": [("toilet", 1.0, (1, 1), "wall"), ("sink", 0.8, (1, 1), "wall")],
-    "laundry room": [("cabinet", 1.0, (1, 2), "wall"), ("sink", 0.7, (1, 1), "wall"), ("shelf", 0.5, (1, 1), "wall")],
-    "garage": [("shelf", 0.9, (1, 2), "wall"), ("cabinet", 0.6, (1, 2), "wall")],
-    "entryway": [("cabinet", 0.7, (1, 1), "wall"), ("potted plant", 0.6, (1, 1), "corner"),
-                 ("shelf", 0.2, (1, 1), "wall")],
-    "family room": [("couch", 1.0, (1, 2), "wall"), ("tv", 0.9, (1, 1), "wall"), ("chair", 0.7, (1, 2), "wall"),
-                    ("potted plant", 0.6, (1, 2), "corner"), ("shelf", 0.3, (1, 1), "wall")],
-    "utility room": [("cabinet", 0.8, (1, 1), "wall"), ("shelf", 0.7, (1, 1), "wall")],
-    "porch": [("chair", 0.9, (1, 2), "wall"), ("potted plant", 0.8, (1, 2), "corner"), ("table", 0.3, (1, 1), "wall")],
+    "closet": [("clothes", 0.8, (1, 1), "wall"), ("shelf", 0.6, (1, 1), "wall"), ("cabinet", 0.3, (1, 1), "wall")],
+    "toilet": [("toilet", 1.0, (1, 1), "wall"), ("sink", 0.8, (1, 1), "wall"), ("towel", 0.8, (1, 1), "mounted"),
+               ("picture", 0.2, (1, 1), "mounted")],
+    "laundry room": [("cabinet", 1.0, (1, 2), "wall"), ("sink", 0.7, (1, 1), "wall"), ("shelf", 0.5, (1, 1), "wall"),
+                     ("clothes", 0.4, (1, 1), "wall"), ("towel", 0.4, (1, 1), "mounted")],
+    "garage": [("gym equipment", 0.5, (1, 1), "wall"), ("shelf", 0.9, (1, 2), "wall"), ("cabinet", 0.6, (1, 2), "wall")],
+    "entryway": [("cabinet", 0.7, (1, 1), "wall"), ("seating", 0.5, (1, 1), "wall"),
+                 ("potted plant", 0.6, (1, 1), "corner"), ("shelf", 0.2, (1, 1), "wall"),
+                 ("picture", 0.5, (1, 1), "mounted")],
+    "family room": [("couch", 1.0, (1, 2), "wall"), ("fireplace", 0.3, (1, 1), "wall"),
+                    ("gym equipment", 0.3, (1, 1), "wall"), ("tv", 0.5, (1, 1), "wall"),
+                    ("chair", 0.7, (1, 2), "wall"), ("cushion", 0.7, (1, 2), "on:couch"), ("potted plant", 0.6, (1, 2), "corner"),
+                    ("shelf", 0.3, (1, 1), "wall"), ("tv", 0.4, (1, 1), "mounted"),
+                    ("picture", 0.6, (1, 2), "mounted")],
+    "utility room": [("cabinet", 0.8, (1, 1), "wall"), ("shelf", 0.7, (1, 1), "wall"),
+                     ("gym equipment", 0.3, (1, 1), "wall")],
+    "porch": [("chair", 0.9, (1, 2), "wall"), ("seating", 0.5, (1, 1), "wall"),
+              ("potted plant", 0.8, (1, 2), "corner"), ("table", 0.3, (1, 1), "wall")],
 }
 """Region type -> furniture, for the room types :data:`procedural.ROOM_FURNITURE` lacks."""
 
-FURNITURE = {**ROOM_FURNITURE, **HOME_FURNITURE}
-"""Furniture of every room type the generator uses (the old types keep the old generator's lists)."""
+def _old_type_list(room_type: str) -> list:
+    first = _OLD_FIRST.get(room_type, [])
+    kinds = {e[0] for e in first}
+    return first + [e for e in ROOM_FURNITURE[room_type] if e[0] not in kinds] + _OLD_EXTRA.get(room_type, [])
+
+
+FURNITURE = {**{t: _old_type_list(t) for t in ROOM_FURNITURE}, **HOME_FURNITURE}
+"""Furniture of every room type the generator uses: the old types keep the old generator's lists
+(dining sets, desks, coffee tables, TVs on stands) with the rest of MP3D's categories added."""
 
 CLOSET_FURNISH_MIN_SIDE = 1.0
 """Closets narrower than this [m] stay empty: a shelf would leave the agent no room inside."""
 
 
-def _furnish_room(rect, room_id, room_type, keep_out, rng, next_id, furniture=None):
-    """Furnish one room inside ``rect = (x0, y0, x1, y1)`` (house-local frame [m]).
+def _solid_walls(walls) -> Polygon | None:
+    """Where things may hang: a band of +-0.07 m around the centre line of every wall, less its
+    holes (doors, windows) and 0.1 m beside them."""
+    lines = []
+    for wall in walls:
+        a, b = np.asarray(wall.start, float)[:2], np.asarray(wall.end, float)[:2]
+        length = float(np.linalg.norm(b - a))
+        u = (b - a) / max(length, 1e-9)
+        cuts = sorted((max(0.0, s0 - 0.1), min(length, s1 + 0.1)) for s0, s1, _z0, _z1 in wall.holes)
+        t = 0.0
+        for s0, s1 in cuts + [(length, length)]:
+            if s0 - t > 0.2:
+                lines.append(LineString([a + u * t, a + u * s0]))
+            t = max(t, s1)
+    return unary_union(lines).buffer(0.07, cap_style="flat") if lines else None
 
-    The old room types go through :func:`procedural._furnish` (dining sets, desks, coffee tables, tv
-    stands); the others loop over ``furniture[room_type]`` the same way with wall and corner
-    placements.
+
+def _furnish_room(rect, room_id, room_type, keep_out, rng, next_id, furniture=None, hang_walls=None):
+    """Furnish one room inside ``rect = (x0, y0, x1, y1)`` (house-local frame [m]) from
+    ``furniture[room_type]`` (default :data:`FURNITURE`) with :func:`procedural._furnish`.
 
     Returns
     -------
@@ -180,21 +228,9 @@ def _furnish_room(rect, room_id, room_type, keep_out, rng, next_id, furniture=No
     next_id : int
         The next free instance id.
     """
-    # (a custom ``furniture`` may use the "wall" and "corner" placements only for new room types)
     furniture = FURNITURE if furniture is None else furniture
-    entries = furniture.get(room_type, [])
-    if entries is ROOM_FURNITURE.get(room_type):
-        return _furnish(rect, room_id, room_type, keep_out, rng, next_id)
-    f = _Furnisher(rect, room_id, keep_out, rng, next_id)
-    for kind, prob, (lo, hi), placement in entries:
-        if rng.random() > prob:
-            continue
-        for _ in range(int(rng.integers(lo, hi + 1))):
-            if placement == "corner":
-                f.in_corner(kind, _size(kind, rng))
-            else:
-                f.against_wall(kind, _size(kind, rng))
-    return f.objects, f.next_id
+    return _furnish(rect, room_id, room_type, keep_out, rng, next_id, entries=furniture.get(room_type, []),
+                    hang_walls=hang_walls)
 
 
 # -- the room program -----------------------------------------------------------------------------
@@ -995,6 +1031,7 @@ def _build(seed, attempt, k, area, cfg: HomeConfig, rng) -> Scene:
         shape = orient(shape.simplify(0), 1.0)
         rooms.append(Room(rid, p.room_type, np.asarray(shape.exterior.coords)[:-1] / _PER_M))
     keep_out = _door_keep_out(doors)
+    hang_walls = _solid_walls(walls)
     if cut_m is not None:
         keep_out = unary_union([keep_out, cut_m.buffer(WALL_THICKNESS + 0.05)])
     objects, next_id = [], 1
@@ -1002,7 +1039,7 @@ def _build(seed, attempt, k, area, cfg: HomeConfig, rng) -> Scene:
         rect = tuple(v / _PER_M for v in _largest_rect(p.rects))
         if p.room_type == "closet" and min(rect[2] - rect[0], rect[3] - rect[1]) < CLOSET_FURNISH_MIN_SIDE:
             continue
-        placed, next_id = _furnish_room(rect, rid, p.room_type, keep_out, rng, next_id)
+        placed, next_id = _furnish_room(rect, rid, p.room_type, keep_out, rng, next_id, hang_walls=hang_walls)
         objects += placed
     scene = Scene(f"home_{seed}", rooms, walls, doors, objects,
                   metadata={"generator": "lognav.scenes.homes", "seed": int(seed), "attempt": int(attempt),

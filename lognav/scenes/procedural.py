@@ -14,7 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from shapely.geometry import Polygon
+from shapely.geometry import LineString, Polygon
 from shapely.geometry import box as shapely_box
 from shapely.ops import unary_union
 
@@ -205,8 +205,27 @@ SIZE_RANGES = {
     "table": ((1.20, 1.80), (0.80, 1.00), (0.72, 0.78)),
     "cabinet": ((0.60, 1.40), (0.40, 0.60), (0.50, 1.90)),
     "shelf": ((0.60, 1.20), (0.30, 0.40), (1.20, 2.00)),
+    # the rest of MP3D's categories; only the homes generator places them
+    "picture": ((0.40, 1.20), (0.02, 0.04), (0.30, 0.90)),
+    "cushion": ((0.35, 0.50), (0.12, 0.20), (0.35, 0.50)),
+    "chest of drawers": ((0.70, 1.40), (0.40, 0.55), (0.70, 1.30)),
+    "stool": ((0.32, 0.45), None, (0.45, 0.80)),
+    "towel": ((0.30, 0.70), (0.04, 0.08), (0.40, 0.90)),
+    "shower": ((0.80, 1.00), (0.80, 1.00), (1.90, 2.10)),
+    "bathtub": ((1.40, 1.80), (0.70, 0.85), (0.50, 0.65)),
+    "counter": ((1.20, 2.60), (0.60, 0.70), (0.88, 0.95)),
+    "fireplace": ((1.10, 1.70), (0.35, 0.55), (0.90, 1.40)),
+    "gym equipment": ((0.60, 0.90), (1.40, 2.00), (1.10, 1.50)),
+    "seating": ((0.80, 1.60), (0.35, 0.60), (0.40, 0.50)),
+    "clothes": ((0.80, 1.50), (0.40, 0.55), (1.50, 1.80)),
 }
 """Category -> (width, depth, height) ranges [m]; ``None`` depth means depth = width."""
+
+WALL_TV_SIZE = ((0.80, 1.50), (0.04, 0.07), (0.50, 0.85))
+"""(width, depth, height) ranges of a flat TV hung on a wall [m] (thin: the mesh has no stand)."""
+
+MOUNT_HEIGHTS = {"picture": (1.10, 1.50), "towel": (0.75, 1.05), "tv": (0.90, 1.20)}
+"""Category -> range of the bottom edge's height above the floor when hung on a wall [m]."""
 
 ROOM_FURNITURE = {
     # (category, probability, count range, placement)
@@ -254,6 +273,8 @@ class _Furnisher:
         self.objects: list[SceneObject] = []
         self.shapes: list[Polygon] = []
         self.walkway: list[Polygon] = []
+        self.mounted: list[Polygon] = []  # wall spans taken by things hung on walls
+        self.hang_walls = None  # where things may hang: solid wall, a band around its centre line
 
     def _fits(self, shape: Polygon, gap: float) -> bool:
         if not self.inner.buffer(1e-6).contains(shape):
@@ -263,9 +284,11 @@ class _Furnisher:
         grown = shape.buffer(gap)
         return not any(grown.intersects(s) for s in self.shapes) and not any(shape.intersects(w) for w in self.walkway)
 
-    def _add(self, category, center_xy, yaw, size, z=0.0, parent=None, gap=0.45) -> SceneObject | None:
+    def _add(self, category, center_xy, yaw, size, z=0.0, parent=None, gap=0.45,
+             on_floor=True) -> SceneObject | None:
         shape = _footprint(center_xy, yaw, size)
-        if parent is None and not self._fits(shape, gap):
+        on_floor = on_floor and parent is None  # what stands on another or hangs takes no floor
+        if on_floor and not self._fits(shape, gap):
             return None
         obj = SceneObject(
             instance_id=self.next_id, category=category, room_id=self.room_id,
@@ -274,7 +297,7 @@ class _Furnisher:
         )
         self.next_id += 1
         self.objects.append(obj)
-        if parent is None:
+        if on_floor:
             self.shapes.append(shape)
         return obj
 
@@ -300,6 +323,79 @@ class _Furnisher:
             if along[1] < along[0]:
                 continue
             obj = self._add(category, c(self.rng.uniform(*along)), yaw, size)
+            if obj is not None:
+                return obj
+        return None
+
+    def _wall_poses(self, w, d):
+        """A random wall of the room: ``(yaw, (lo, hi), centre(t))`` with the object's back to it."""
+        x0, y0, x1, y1 = self.inner.bounds
+        side = int(self.rng.integers(4))
+        if side == 0:
+            return 0.0, (x0 + w / 2, x1 - w / 2), lambda t: (t, y0 + d / 2)
+        if side == 1:
+            return np.pi, (x0 + w / 2, x1 - w / 2), lambda t: (t, y1 - d / 2)
+        if side == 2:
+            return -np.pi / 2, (y0 + w / 2, y1 - w / 2), lambda t: (x0 + d / 2, t)
+        return np.pi / 2, (y0 + w / 2, y1 - w / 2), lambda t: (x1 - d / 2, t)
+
+    def on_wall(self, category, size, tries=30) -> SceneObject | None:
+        """Hung on a wall (a picture, a towel, a flat TV), its bottom edge at a height drawn from
+        :data:`MOUNT_HEIGHTS`: its whole back on solid wall (``hang_walls``: not over a door,
+        window or opening), not overlapping another hung thing, and above whatever stands under it."""
+        z_lo, z_hi = MOUNT_HEIGHTS[category]
+        for _ in range(tries):
+            yaw, along, c = self._wall_poses(size[0], size[1])
+            if along[1] < along[0]:
+                continue
+            z = float(self.rng.uniform(z_lo, z_hi))
+            if z + size[2] > WALL_HEIGHT - 0.15:
+                continue
+            center = c(self.rng.uniform(*along))
+            reach = _footprint(center, yaw, np.array([size[0], 0.6, 1.0]))  # the strip of wall and floor before it
+            if self.keep_out is not None and reach.intersects(self.keep_out):
+                continue
+            if self.hang_walls is not None:
+                corners = _footprint(center, yaw, size).exterior.coords
+                if not self.hang_walls.contains(LineString([corners[0], corners[1]])):  # the back edge
+                    continue
+            if any(reach.buffer(0.15).intersects(m) for m in self.mounted):
+                continue
+            under = [o for o in self.objects if o.position[2] < 0.01 or o.parent is not None]
+            under = [o for o in under if _footprint(o.position, o.yaw, o.size).intersects(reach)]
+            if any(o.position[2] + o.size[2] > z - 0.05 for o in under):
+                continue
+            obj = self._add(category, center, yaw, size, z=z, on_floor=False)
+            self.mounted.append(reach)
+            return obj
+        return None
+
+    def on_seat(self, category, size, host: str) -> SceneObject | None:
+        """Leaning against the back of a ``host`` already placed (cushions on a couch)."""
+        hosts = [o for o in self.objects if o.category == host and o.parent is None]
+        if not hosts:
+            return None
+        h = hosts[int(self.rng.integers(len(hosts)))]
+        inner_w = h.size[0] * 0.7
+        if size[0] > inner_w:
+            return None
+        lx = float(self.rng.uniform(-inner_w / 2 + size[0] / 2, inner_w / 2 - size[0] / 2))
+        ly = -h.size[1] / 2 + h.size[1] * 0.25 + size[1] / 2
+        c, s_ = np.cos(h.yaw), np.sin(h.yaw)
+        center = (h.position[0] + c * lx - s_ * ly, h.position[1] + s_ * lx + c * ly)
+        return self._add(category, center, h.yaw, size, z=float(h.position[2] + h.size[2] * 0.5),
+                         parent=h.instance_id)
+
+    def in_front_of(self, category, size, host: str) -> SceneObject | None:
+        """Facing a ``host`` already placed, just in front of it (stools at a counter)."""
+        hosts = [o for o in self.objects if o.category == host and o.parent is None]
+        for _ in range(8 if hosts else 0):
+            h = hosts[int(self.rng.integers(len(hosts)))]
+            lx = float(self.rng.uniform(-h.size[0] / 2 + size[0] / 2, h.size[0] / 2 - size[0] / 2))
+            ly = h.size[1] / 2 + size[1] / 2 + 0.05
+            c, s_ = np.cos(h.yaw), np.sin(h.yaw)
+            center = (h.position[0] + c * lx - s_ * ly, h.position[1] + s_ * lx + c * ly)
+            obj = self._add(category, center, h.yaw + np.pi, size, gap=0.0)
             if obj is not None:
                 return obj
         return None
@@ -356,13 +452,25 @@ class _Furnisher:
         return None
 
 
-def _furnish(rect, room_id, room_type, keep_out, rng, next_id):
+def _furnish(rect, room_id, room_type, keep_out, rng, next_id, entries=None, hang_walls=None):
+    """Furnish one room from ``entries`` (default: :data:`ROOM_FURNITURE` of its type), things
+    hung on walls (placement ``"mounted"``) last, so they go above what stands."""
     f = _Furnisher(rect, room_id, keep_out, rng, next_id)
-    for kind, prob, (lo, hi), placement in ROOM_FURNITURE[room_type]:
+    f.hang_walls = hang_walls
+    entries = ROOM_FURNITURE[room_type] if entries is None else entries
+    entries = [e for e in entries if e[3] != "mounted"] + [e for e in entries if e[3] == "mounted"]
+    for kind, prob, (lo, hi), placement in entries:
         if rng.random() > prob:
             continue
         for _ in range(int(rng.integers(lo, hi + 1))):
-            if kind == "dining":
+            if placement == "mounted":
+                size = _size(kind, rng) if kind != "tv" else np.array([rng.uniform(*r) for r in WALL_TV_SIZE])
+                f.on_wall(kind, size)
+            elif placement.startswith("on:"):
+                f.on_seat(kind, _size(kind, rng), placement[3:])
+            elif placement.startswith("front:"):
+                f.in_front_of(kind, _size(kind, rng), placement[6:])
+            elif kind == "dining":
                 size = _size("table", rng)
                 f.dining_set(size, int(rng.integers(2, 7)))
             elif kind == "coffee":

@@ -138,7 +138,8 @@ class AssetType:
 
 _PLANT = (0.4, 0.4, 0.8)
 _TABLE_PLANT = (0.3, 0.3, 0.5)  # plants on furniture are ~0.5 m tall in the shipped houses
-_TV = (1.0, 0.1, 0.6)
+_TV = (1.0, 0.06, 0.6)  # thin: a flat panel on the wall (no stand drawn)
+_TV_ON_STAND = (1.0, 0.2, 0.6)  # on a TV stand: drawn with its own foot
 
 ASSET_TABLE: tuple[AssetType, ...] = (
     # chair: dining and office chairs, armchairs (MP3D files armchairs under chair)
@@ -155,8 +156,8 @@ ASSET_TABLE: tuple[AssetType, ...] = (
     AssetType("HousePlant", "potted plant", _PLANT, support_size=_TABLE_PLANT),
     AssetType("RoboTHOR_houseplant", "potted plant", _PLANT, support_size=_TABLE_PLANT),
     # tv: top-level TVs in ProcTHOR hang on walls (centres 1.1-2.1 m high)
-    AssetType("Television", "tv", _TV, on_floor=False),
-    AssetType("TV", "tv", _TV, on_floor=False),
+    AssetType("Television", "tv", _TV, on_floor=False, support_size=_TV_ON_STAND),
+    AssetType("TV", "tv", _TV, on_floor=False, support_size=_TV_ON_STAND),
     # bed: the box height includes the headboard (THOR bed boxes are 0.65-1.6 m tall, median 0.87)
     AssetType("Bed", "bed", (1.4, 2.0, 0.9)),
     AssetType("RoboTHOR_bed", "bed", (1.0, 2.0, 0.9)),  # RoboTHOR's are single beds
@@ -179,23 +180,30 @@ ASSET_TABLE: tuple[AssetType, ...] = (
     AssetType("RoboTHOR_desk", "table", (1.2, 0.6, 0.75)),
     AssetType("RoboTHOR_desk_lamp", None),
     AssetType("RoboTHOR_side", "table", (0.5, 0.5, 0.55)),
-    # cabinet: dressers, fridges, counters, TV stands, cabinets
-    AssetType("Dresser", "cabinet", (1.0, 0.5, 0.9)),
-    AssetType("RoboTHOR_dresser", "cabinet", (1.0, 0.5, 0.9)),
+    # chest of drawers: THOR's dressers are MP3D's chest_of_drawers
+    AssetType("Dresser", "chest of drawers", (1.0, 0.5, 0.9)),
+    AssetType("RoboTHOR_dresser", "chest of drawers", (1.0, 0.5, 0.9)),
+    # counter: kitchen counter runs
+    AssetType("CounterTop", "counter", (1.2, 0.65, 0.9), sized_by_name=True),
+    # cabinet: fridges, TV stands, cabinets
     AssetType("Fridge", "cabinet", (0.8, 0.75, 1.8)),
-    AssetType("CounterTop", "cabinet", (1.2, 0.65, 0.9), sized_by_name=True),
     AssetType("TV_Stand", "cabinet", (1.2, 0.45, 0.55)),
     AssetType("Cabinet", "cabinet", (0.8, 0.5, 0.9)),
     # shelf
     AssetType("Shelving_Unit", "shelf", (0.9, 0.4, 1.8)),
     AssetType("Shelving", "shelf", (0.9, 0.4, 1.8)),
     AssetType("RoboTHOR_hemnes", "shelf", (0.9, 0.4, 1.9)),  # HEMNES bookcases; the day-bed is above
-    # stools stay out: MP3D (whose categories the goals follow) keeps stools apart from chairs
-    AssetType("Stool", None),
+    # stool: MP3D keeps stools apart from chairs
+    AssetType("Stool", "stool", (0.4, 0.4, 0.65)),
+    # picture: photos and paintings hung on walls (THOR's centres 1.0-2.2 m high)
+    AssetType("Wall_Decor_Photo", "picture", (0.35, 0.03, 0.30), on_floor=False),
+    AssetType("Wall_Decor_Painting", "picture", (0.80, 0.03, 0.60), on_floor=False),
+    # cushion: pillows on sofas, beds and chairs
+    AssetType("Pillow", "cushion", (0.45, 0.15, 0.42), on_floor=False),
 )
 """Asset-type prefix -> category and default size; see :class:`AssetType` for the fields.
 
-Everything not matched here (books, phones, cups, laptops, pillows, lamps, bins, wall pictures...)
+Everything not matched here (books, phones, cups, laptops, lamps, bins, statues...)
 is skipped. Sizes are typical real furniture sizes, checked against the THOR centre heights of the
 ten shipped houses (for a floor-standing asset twice the centre height is its real height).
 """
@@ -934,6 +942,9 @@ class _ProcthorImport:
             self.rd.fail("rooms", "no rooms to put objects in")
         if parent is not None:
             bottom = float(parent.position[2] + parent.size[2])
+            if entry.category == "cushion" and parent.category in SEATS:
+                # on the seat or mattress, not on the top of the back- or headboard
+                bottom = float(parent.position[2] + parent.size[2] * SEATS[parent.category])
             xy = _clamp_on_parent(xy, yaw, w, d, parent)
         elif entry.on_floor and not nested:
             bottom = 0.0
@@ -961,6 +972,10 @@ class _ProcthorImport:
         )
         self.objects.append(obj)
         return obj
+
+
+SEATS = {"couch": 0.5, "bed": 0.5, "chair": 0.48}
+"""Category -> height of its seat (mattress) as a share of its box height: cushions lie there."""
 
 
 def _agent_start(data: dict):

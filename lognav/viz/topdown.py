@@ -54,13 +54,16 @@ WALL_COLOR = (0.15, 0.15, 0.15)
 DOOR_COLOR = (0.55, 0.33, 0.12)
 
 
-def _tab10(k: int) -> tuple:
+def _category_color(k: int) -> tuple:
+    """tab10 for the first ten categories (as always), tab20b's stronger half for the rest."""
     from matplotlib import colormaps
 
-    return tuple(colormaps["tab10"](k % 10)[:3])
+    if k < 10:
+        return tuple(colormaps["tab10"](k)[:3])
+    return tuple(colormaps["tab20b"](((k - 10) * 2) % 20)[:3])
 
 
-CATEGORY_COLORS: dict[str, tuple] = {c: _tab10(k) for k, c in enumerate(OBJECT_CATEGORIES)}
+CATEGORY_COLORS: dict[str, tuple] = {c: _category_color(k) for k, c in enumerate(OBJECT_CATEGORIES)}
 """Display colour per object category (RGB in [0, 1]); the same in maps and semantic images.
 
 Display only: the rendered scene colours come from the shared palette and carry no category.
