@@ -47,3 +47,26 @@ def test_field_tuning_bench_compares_variants(cache, tmp_path):
     assert written["runs"][0]["steps"] == 60
     with pytest.raises(ValueError, match="tuning houses only"):
         run(out_dir=tmp_path, houses=(10000,))
+
+
+def test_encoders_bench_reports_homes_and_unseen_categories(tmp_path, monkeypatch):
+    from lognav.bench import encoders
+
+    monkeypatch.setenv("LOGNAV_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setattr(encoders, "DEFAULT_EVAL_HOUSES", (10000,))  # one rows house is enough here
+    tiny = {"train_houses": 1, "tune_houses": 1, "eval_houses": 1, "epochs": 1}
+    figures = encoders.run(out_dir=tmp_path, n_houses=1, n_homes=1, latency_repeats=1,
+                           withheld=("picture", "towel"), withheld_overrides=tiny, cache_dir=tmp_path / "crops")
+    written = json.loads((tmp_path / "encoders.json").read_text())
+    assert written["n_houses"] == 1 and written["homes_n_houses"] == 1
+    assert 0.0 <= figures["homes_zero_shot_accuracy"] <= 1.0 and figures["homes_n_crops"] > 0
+    # pictures and towels hang in every home: the withheld tower is scored on them, beside chance
+    assert figures["unseen_n_crops"] > 0
+    assert figures["unseen_zero_shot_chance_among_withheld"] == 0.5
+    assert figures["unseen_zero_shot_chance_all_captions"] == pytest.approx(1 / 22, abs=1e-4)
+    assert 0.0 <= figures["unseen_zero_shot_accuracy_among_withheld"] <= 1.0
+    tower = written["provenance"]["config"]["withheld_tower"]
+    assert tower["config"]["withheld"] == ["picture", "towel"] and tower["config"]["epochs"] == 1
+    # trained once: a second run reuses the cached tower
+    cached = list((tmp_path / "cache" / "encoders" / "towers").glob("*.pt"))
+    assert len(cached) == 1

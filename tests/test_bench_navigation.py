@@ -27,3 +27,18 @@ def test_house_list_holds_each_suite():
     assert names == ["procedural_10000", "home_10001"]
     scene = dict(_houses((), 0, (10001,)))["home_10001"]()
     assert scene.name == "home_10001"
+
+
+def test_episode_records_are_keyed_by_scene_content_and_tower_weights(tmp_path):
+    from lognav.bench.navigation import _encoder_identity, scene_digest
+    from lognav.encoders import load_encoder
+    from lognav.scenes.generators import generate
+
+    a = generate(10001, "homes")
+    assert scene_digest(a) == scene_digest(generate(10001, "homes"))
+    b = generate(10001, "homes")
+    b.objects = b.objects[:-1]  # the same name, other content: other records
+    assert b.name == a.name and scene_digest(b) != scene_digest(a)
+    enc = load_encoder()
+    ident = _encoder_identity(enc)
+    assert ident["name"] == "lit-sbert"

@@ -95,7 +95,8 @@ BENCHMARKS: dict[str, BenchmarkSpec] = {spec.name: spec for spec in (
     BenchmarkSpec(
         "encoders", "lognav.bench.encoders",
         "zero-shot crop accuracy and image-goal instance retrieval of the image tower",
-        quick={"n_houses": 1, "latency_repeats": 2},
+        quick={"n_houses": 1, "n_homes": 1, "latency_repeats": 2,
+               "withheld_overrides": {"train_houses": 1, "tune_houses": 1, "eval_houses": 1, "epochs": 1}},
         # ~4800 crops and ~840 queries: a handful of flips
         headline=(Figure("zero_shot_accuracy", 0.005), Figure("instance_top1", 0.01),
                   Figure("encode_image_ms_per_crop_batch64", timing=True))),

@@ -94,7 +94,7 @@ def _suite_figures(enc, crops: CropSet, goals: CropSet, prefix: str) -> dict:
 
 
 def run(out_dir="paper_results/bench", encoder=None, n_houses: int = 30, n_homes: int = 20, workers: int = 1,
-        cache_dir="default", latency_repeats: int = 20, withheld=WITHHELD) -> dict:
+        cache_dir="default", latency_repeats: int = 20, withheld=WITHHELD, withheld_overrides=None) -> dict:
     """Measure and write the encoder benchmark.
 
     Parameters
@@ -116,6 +116,9 @@ def run(out_dir="paper_results/bench", encoder=None, n_houses: int = 30, n_homes
         Repetitions of each latency measurement.
     withheld : sequence of str
         Categories of the zero-shot ablation's tower (empty: no ablation, nothing trained).
+    withheld_overrides : dict, optional
+        :class:`~lognav.encoders.train.TrainConfig` fields changed for that tower (the quick run
+        trains a tiny one); by default it is trained exactly as the shipped tower.
 
     Returns
     -------
@@ -150,7 +153,7 @@ def run(out_dir="paper_results/bench", encoder=None, n_houses: int = 30, n_homes
     if withheld:
         from ..encoders.image_tower import LitSbertEncoder
 
-        tower_cfg = replace(TrainConfig(), withheld=tuple(withheld))
+        tower_cfg = replace(TrainConfig(), withheld=tuple(withheld), **(withheld_overrides or {}))
         weights, unseen_log = withheld_tower(tower_cfg, cache_dir=cache_dir)
         unseen_enc = LitSbertEncoder(weights=weights)
         everything = zero_shot_scores(unseen_enc, home_crops)

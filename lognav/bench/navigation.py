@@ -10,7 +10,9 @@ Variants, all in the same harness on the same episodes (:mod:`lognav.eval.runner
 Houses: the default EVAL procedural houses and the shipped ProcTHOR houses; ``lognav bench
 navigation_homes`` runs the same on the realistic homes of the evaluation seeds
 (:mod:`lognav.scenes.homes`) and writes ``navigation_homes.json``. Per-episode records
-are appended under the cache (``navigation/<variant>-<key>/<house>.jsonl``) as they finish, so an
+are appended under the cache (``navigation/<variant>-<key>/<house>-<scene digest>.jsonl``; the key
+holds the runner config, the planner's and the image tower's weights and the source of navigation
+and mapping) as they finish, so an
 interrupted run resumes; the figures, per-house summaries and the records go to
 ``paper_results/bench/navigation.json``. The paper's MP3D numbers are shown beside ours as
 reference data (a different dataset, simulator and perception: not comparable one to one).
@@ -30,7 +32,7 @@ from ..encoders import load_encoder
 from ..eval.runner import RunnerConfig, read_records, run_house, summarize
 from ..io.cache import cache_root
 from ..planning.local_planner import LocalPlanner
-from ..provenance import provenance, write_json
+from ..provenance import code_digest, provenance, write_json
 from ..seeds import DEFAULT_EVAL_HOUSES
 from .suites import house_suites
 
@@ -74,13 +76,17 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
     for variant in variants:
         cfg = replace(VARIANTS[variant], episodes_per_task=episodes_per_task)
         key = hashlib.sha256(json.dumps({"config": asdict(cfg), "weights": planner.metadata.get("weights_sha256"),
-                                         "code": _navigation_digest()}, sort_keys=True, default=str).encode()).hexdigest()[:16]
+                                         "code": _navigation_digest(), "mapping_code": code_digest(),
+                                         "encoder": _encoder_identity(encoder)},
+                                        sort_keys=True, default=str).encode()).hexdigest()[:16]
         folder = cache_root(cache_dir) / "navigation" / f"{variant}-{key}"
         t0 = time.perf_counter()
         records = []
         for name, load in tqdm(houses, desc=f"navigation ({variant})", disable=not progress):
-            path = folder / f"{name}.jsonl"
-            recs = run_house(load(), path, cfg, encoder=encoder, planner=planner if cfg.planner == "learned" else None,
+            scene = load()
+            # keyed by the scene's content too: a generator change re-draws a house under its old name
+            path = folder / f"{name}-{scene_digest(scene)}.jsonl"
+            recs = run_house(scene, path, cfg, encoder=encoder, planner=planner if cfg.planner == "learned" else None,
                              cache_dir=cache_dir, progress=progress)
             per_house.setdefault(variant, {})[name] = summarize(recs)
             records += recs
@@ -113,6 +119,19 @@ def suite_figures(variant: str, records: list[dict]) -> dict:
             figures[f"{variant}_{suite}{task}_spl"] = s["spl"]
             figures[f"{variant}_{suite}{task}_n"] = s["n"]
     return figures
+
+
+def scene_digest(scene) -> str:
+    """Short sha256 of a scene's content (its JSON form)."""
+    return hashlib.sha256(json.dumps(scene.to_dict(), sort_keys=True, default=str).encode()).hexdigest()[:12]
+
+
+def _encoder_identity(encoder) -> dict:
+    """The encoder's name and the sha256 of its weights file (records made with another tower are
+    not reused)."""
+    weights = getattr(encoder, "weights_path", None)
+    digest = hashlib.sha256(Path(weights).read_bytes()).hexdigest() if weights and Path(weights).exists() else None
+    return {"name": encoder.name, "weights_sha256": digest}
 
 
 def _navigation_digest() -> str:
