@@ -41,4 +41,5 @@ def test_episode_records_are_keyed_by_scene_content_and_tower_weights(tmp_path):
     assert b.name == a.name and scene_digest(b) != scene_digest(a)
     enc = load_encoder()
     ident = _encoder_identity(enc)
-    assert ident["name"] == "lit-sbert"
+    assert ident["name"] == "lit-sbert" and len(ident["weights_sha256"]) == 64
+    assert enc.weights_path is not None and enc.weights_path.exists()

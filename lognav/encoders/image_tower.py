@@ -214,6 +214,8 @@ class LitSbertEncoder:
         384.
     instance_dim : int
         128.
+    weights_path : Path or None
+        The checkpoint loaded (None for an in-memory tower); the map cache hashes it.
     """
     name = "lit-sbert"
     dim = TEXT_DIM
@@ -221,8 +223,10 @@ class LitSbertEncoder:
     def __init__(self, weights=DEFAULT_WEIGHTS, model=None, batch: int = 256):
         if model is None:
             model, self.meta = load_tower(weights)
+            self.weights_path = Path(weights)  # map and episode caches hash this file
         else:
             self.meta = {}
+            self.weights_path = None
         self.model = model
         self.batch = int(batch)
         self.instance_dim = model.config.instance_dim
