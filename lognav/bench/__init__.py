@@ -97,8 +97,11 @@ BENCHMARKS: dict[str, BenchmarkSpec] = {spec.name: spec for spec in (
         "zero-shot crop accuracy and image-goal instance retrieval of the image tower",
         quick={"n_houses": 1, "n_homes": 1, "latency_repeats": 2,
                "withheld_overrides": {"train_houses": 1, "tune_houses": 1, "eval_houses": 1, "epochs": 1}},
-        # ~4800 crops and ~840 queries: a handful of flips
+        # ~4800 crops and ~840 queries: a handful of flips; homes ~4250 crops, ~640 queries; the
+        # withheld tower's 343 crops of unseen categories: 0.03 is ten crops
         headline=(Figure("zero_shot_accuracy", 0.005), Figure("instance_top1", 0.01),
+                  Figure("homes_zero_shot_accuracy", 0.005), Figure("homes_instance_top1", 0.015),
+                  Figure("unseen_zero_shot_accuracy_among_withheld", 0.03),
                   Figure("encode_image_ms_per_crop_batch64", timing=True))),
     BenchmarkSpec(
         "mapping", "lognav.bench.mapping",
