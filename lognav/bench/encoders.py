@@ -161,8 +161,7 @@ def run(out_dir="paper_results/bench", encoder=None, n_houses: int = 30, n_homes
         seen = [c for c in OBJECT_CATEGORIES if c not in withheld]
         seen_only = zero_shot_scores(unseen_enc, home_crops, categories=seen)
         unseen_ids = [OBJECT_CATEGORIES.index(c) for c in withheld]
-        rows = [OBJECT_CATEGORIES.index(c) for c in withheld]
-        conf = np.asarray(everything["confusion"])[rows]
+        conf = np.asarray(everything["confusion"])[unseen_ids]
         n_unseen = int(conf.sum())
         figures.update({
             "unseen_zero_shot_accuracy_all_captions": float(conf[:, unseen_ids].trace() / n_unseen) if n_unseen else float("nan"),
@@ -175,11 +174,9 @@ def run(out_dir="paper_results/bench", encoder=None, n_houses: int = 30, n_homes
         })
         for c, v in among["per_category"].items():
             figures[f"unseen_zero_shot_accuracy_among_withheld_{c.replace(' ', '_')}"] = v
-        for c in withheld:
-            r = np.asarray(everything["confusion"])[OBJECT_CATEGORIES.index(c)]
+        for c, k, r in zip(withheld, unseen_ids, conf):
             if r.sum():
-                figures[f"unseen_zero_shot_accuracy_all_captions_{c.replace(' ', '_')}"] = float(
-                    r[OBJECT_CATEGORIES.index(c)] / r.sum())
+                figures[f"unseen_zero_shot_accuracy_all_captions_{c.replace(' ', '_')}"] = float(r[k] / r.sum())
     t_unseen = time.perf_counter() - t_unseen
     # latency on this machine: image crops one by one and in batches, uncached texts
     sample = list(crops.images[:64])

@@ -259,6 +259,12 @@ def _footprint(center, yaw, size) -> Polygon:
     return Polygon(local @ np.array([[c, s], [-s, c]]) + np.asarray(center)[:2])
 
 
+def _in_frame_of(host: SceneObject, lx: float, ly: float) -> tuple:
+    """World ``(x, y)`` [m] of the point ``(lx, ly)`` in ``host``'s frame (+y its front)."""
+    c, s = np.cos(host.yaw), np.sin(host.yaw)
+    return (host.position[0] + c * lx - s * ly, host.position[1] + s * lx + c * ly)
+
+
 class _Furnisher:
     """Places the furniture of one room, keeping footprints apart and doors clear."""
 
@@ -303,23 +309,8 @@ class _Furnisher:
 
     def against_wall(self, category, size, tries=30) -> SceneObject | None:
         """Back to a wall, facing into the room."""
-        x0, y0, x1, y1 = self.inner.bounds
         for _ in range(tries):
-            side = int(self.rng.integers(4))
-            w, d = size[0], size[1]
-            # yaw makes the object's +y (front) point into the room
-            if side == 0:  # south wall, facing +y
-                yaw, along = 0.0, (x0 + w / 2, x1 - w / 2)
-                c = lambda t: (t, y0 + d / 2)
-            elif side == 1:  # north wall, facing -y
-                yaw, along = np.pi, (x0 + w / 2, x1 - w / 2)
-                c = lambda t: (t, y1 - d / 2)
-            elif side == 2:  # west wall, facing +x
-                yaw, along = -np.pi / 2, (y0 + w / 2, y1 - w / 2)
-                c = lambda t: (x0 + d / 2, t)
-            else:  # east wall, facing -x
-                yaw, along = np.pi / 2, (y0 + w / 2, y1 - w / 2)
-                c = lambda t: (x1 - d / 2, t)
+            yaw, along, c = self._wall_poses(size[0], size[1])
             if along[1] < along[0]:
                 continue
             obj = self._add(category, c(self.rng.uniform(*along)), yaw, size)
@@ -328,16 +319,17 @@ class _Furnisher:
         return None
 
     def _wall_poses(self, w, d):
-        """A random wall of the room: ``(yaw, (lo, hi), centre(t))`` with the object's back to it."""
+        """A random wall of the room: ``(yaw, (lo, hi), centre(t))`` with the object's back to it
+        (yaw turns its +y, the front, into the room; ``t`` runs along the wall in ``[lo, hi]``)."""
         x0, y0, x1, y1 = self.inner.bounds
         side = int(self.rng.integers(4))
-        if side == 0:
+        if side == 0:  # south wall, facing +y
             return 0.0, (x0 + w / 2, x1 - w / 2), lambda t: (t, y0 + d / 2)
-        if side == 1:
+        if side == 1:  # north wall, facing -y
             return np.pi, (x0 + w / 2, x1 - w / 2), lambda t: (t, y1 - d / 2)
-        if side == 2:
+        if side == 2:  # west wall, facing +x
             return -np.pi / 2, (y0 + w / 2, y1 - w / 2), lambda t: (x0 + d / 2, t)
-        return np.pi / 2, (y0 + w / 2, y1 - w / 2), lambda t: (x1 - d / 2, t)
+        return np.pi / 2, (y0 + w / 2, y1 - w / 2), lambda t: (x1 - d / 2, t)  # east wall, facing -x
 
     def on_wall(self, category, size, tries=30) -> SceneObject | None:
         """Hung on a wall (a picture, a towel, a flat TV), its bottom edge at a height drawn from
@@ -381,9 +373,7 @@ class _Furnisher:
             return None
         lx = float(self.rng.uniform(-inner_w / 2 + size[0] / 2, inner_w / 2 - size[0] / 2))
         ly = -h.size[1] / 2 + h.size[1] * 0.25 + size[1] / 2
-        c, s_ = np.cos(h.yaw), np.sin(h.yaw)
-        center = (h.position[0] + c * lx - s_ * ly, h.position[1] + s_ * lx + c * ly)
-        return self._add(category, center, h.yaw, size, z=float(h.position[2] + h.size[2] * 0.5),
+        return self._add(category, _in_frame_of(h, lx, ly), h.yaw, size, z=float(h.position[2] + h.size[2] * 0.5),
                          parent=h.instance_id)
 
     def in_front_of(self, category, size, host: str) -> SceneObject | None:
@@ -393,9 +383,7 @@ class _Furnisher:
             h = hosts[int(self.rng.integers(len(hosts)))]
             lx = float(self.rng.uniform(-h.size[0] / 2 + size[0] / 2, h.size[0] / 2 - size[0] / 2))
             ly = h.size[1] / 2 + size[1] / 2 + 0.05
-            c, s_ = np.cos(h.yaw), np.sin(h.yaw)
-            center = (h.position[0] + c * lx - s_ * ly, h.position[1] + s_ * lx + c * ly)
-            obj = self._add(category, center, h.yaw + np.pi, size, gap=0.0)
+            obj = self._add(category, _in_frame_of(h, lx, ly), h.yaw + np.pi, size, gap=0.0)
             if obj is not None:
                 return obj
         return None
