@@ -92,6 +92,38 @@ def test_an_object_against_a_wall_is_approached_from_its_own_room():
     assert graph.region_of(plan.approach) == graph.region_of((2.0, 1.5))
 
 
+def test_a_large_object_is_approached_from_its_near_side_with_its_outline():
+    """A 2.0 x 1.6 m bed in room a, its head against the west wall: from p_end (its centre) alone no
+    floor lies within 0.75 m, so the robot would go round to the nearest floor; with its outline it
+    stops 0.75 m from the near edge, on the way from the door."""
+    from lognav.eval.runner import outline_points
+
+    scene = ring_scene()
+    bed = SceneObject(1, "bed", "a", [1.0, 1.5, 0.0], 0.0, [2.0, 1.6, 0.6])
+    scene.objects.append(bed)
+    occ = scan_occupancy(scene, n_poses=40, seed=0)
+    graph = build_topology(occ)
+    start, p_end = (7.0, 1.5), (1.0, 1.5, 0.3)
+    centre_only = plan_global(graph, occ, start, p_end)
+    outline = outline_points(bed.footprint())
+    with_outline = plan_global(graph, occ, start, p_end, outline=outline)
+    edge = np.min(np.linalg.norm(outline - with_outline.approach, axis=1))
+    assert edge <= 0.75 + 0.05
+    assert with_outline.length < centre_only.length - 0.3
+    assert with_outline.approach[0] > bed.footprint()[:, 0].max()  # on the door's side of the bed
+
+
+def test_goal_outline_keeps_the_points_scored_like_p_end_near_it():
+    from lognav.planning.global_plan import goal_outline
+
+    points = np.array([[0.0, 0.0, 0.5], [0.4, 0.0, 0.5], [0.8, 0.0, 0.02], [3.0, 0.0, 0.5], [0.0, 0.6, 0.5]])
+    scores = np.array([0.90, 0.87, 0.90, 0.90, 0.70])
+    out = goal_outline(points, scores, points[0], score_margin=0.05, radius=1.5)
+    # p_end and its neighbour on the object; not the floor beside it, the far twin or the low scorer
+    assert sorted(map(tuple, np.round(out, 3))) == [(0.0, 0.0), (0.0, 0.0), (0.4, 0.0)]
+    assert np.array_equal(goal_outline(points, np.zeros(0), points[3]), [[3.0, 0.0]])
+
+
 @pytest.mark.parametrize("start, goal, reason", [((1.0, 1.5), (30.0, 1.5, 0.4), "unreachable"),
                                                   ((-20.0, 1.5), (7.0, 1.5, 0.4), "start_off_map")])
 def test_plan_errors_say_why(ring_memory, start, goal, reason):

@@ -29,7 +29,7 @@ from ..memory.alternatives import AlternativesConfig, text_alternatives
 from ..memory.occupancy import OccupancyMap
 from ..memory.topology import TopoGraph
 from ..planning.executor import Executor, ExecutorConfig, live_map
-from ..planning.global_plan import GlobalPlanConfig, PlanError
+from ..planning.global_plan import GlobalPlanConfig, PlanError, goal_outline
 from ..sim.env import Env, Stop
 from ..sim.robot import Pose2D
 from .actions import ACTIONS
@@ -51,6 +51,9 @@ class Instruction:
     """(3,) float, world frame [m]: a goal point, snapped by the query to the nearest observed surface."""
     p_end: tuple | None = None
     """(3,) float, world frame [m]: used as the goal as it is (the oracle-goal variant)."""
+    outline: np.ndarray | None = None
+    """(k, 2) float, world frame [m]: with ``p_end``, where the goal object lies in the plane (the
+    oracle gives the true footprint); the stop radius counts from it."""
     any_instance: bool = False
     """Text goals: any object that answers the text will do (ObjectNav, "find a bed"); the agent
     goes to the nearest of the places the map scores almost as well as the best
@@ -72,6 +75,11 @@ class AgentLoopConfig:
     """Decisions per task; the last one is always an error report if the task is not over."""
     fold_changes: bool = False
     """Keep what the robot saw (live map, blocked entrances) for the next task (beyond the paper)."""
+    outline_margin: float | None = 0.05
+    """Text and image goals: the goal object's outline is the map's points scored within this of
+    ``p_end`` (:func:`~lognav.planning.global_plan.goal_outline`; chosen on tuning houses, where
+    0.08 was the largest margin whose points all lay on the goal), and the robot stops
+    ``stop_radius`` from the outline rather than from ``p_end``. ``None``: from ``p_end`` alone."""
 
 
 @dataclass
@@ -136,11 +144,13 @@ class NavigationAgent:
 
     # -- the goal ----------------------------------------------------------------------------------
     def _goal(self, instruction: Instruction):
-        """(goal points (k, 3), best first, or None; confidence; message)."""
+        """(goal points (k, 3), best first, or None; their outlines (k entries, (m, 2) or None);
+        confidence; message)."""
         if instruction.p_end is not None:
-            return np.asarray(instruction.p_end, float)[None], 1.0, "given"
+            outline = None if instruction.outline is None else np.asarray(instruction.outline, float).reshape(-1, 2)
+            return np.asarray(instruction.p_end, float)[None], [outline], 1.0, "given"
         if self.query is None:
-            return None, 0.0, "no query available for this instruction"
+            return None, None, 0.0, "no query available for this instruction"
         alternatives = np.zeros((0, 3))
         if instruction.image is not None:
             r = self.query.image(instruction.image)
@@ -151,12 +161,15 @@ class NavigationAgent:
             if instruction.any_instance:
                 alternatives = text_alternatives(self.query, r, instruction.text, self.alternatives)
         else:
-            return None, 0.0, "empty instruction"
+            return None, None, 0.0, "empty instruction"
         if not r.found:
-            return None, float(r.confidence), r.message or "not found"
+            return None, None, float(r.confidence), r.message or "not found"
         goals = np.vstack([np.asarray(r.p_end, float).reshape(1, 3), alternatives])
+        margin = self.config.outline_margin
+        outlines = [None if margin is None or instruction.point is not None
+                    else goal_outline(self.query.points, r.scores, g, margin) for g in goals]
         message = r.message or "found" + (f" (and {len(alternatives)} alternatives)" if len(alternatives) else "")
-        return goals, float(r.confidence), message
+        return goals, outlines, float(r.confidence), message
 
     def _allowed(self, status: dict, has_plan: bool) -> list:
         event = status.get("event")
@@ -202,13 +215,13 @@ class NavigationAgent:
             actions.append(action)
             before = dict(status)
             if action == "plan":
-                goals, confidence, message = self._goal(instruction)
+                goals, outlines, confidence, message = self._goal(instruction)
                 if goals is None:
                     status.update(event="not_found", detail=message)
                 else:
                     p_end = goals[0]
                     try:
-                        plan = ex.plan_to(goals[0]) if len(goals) == 1 else ex.plan_to_nearest(goals)
+                        plan = ex.plan_to_nearest(goals, outlines)
                         p_end = ex.p_end
                         plans.append({**plan.to_dict(), "why": "plan"})
                         status.update(event="planned", detail="")

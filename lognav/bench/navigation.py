@@ -3,7 +3,7 @@
 Variants, all in the same harness on the same episodes (:mod:`lognav.eval.runner`):
 
 * ``lognav``: query -> global plan over G -> learned local planner -> executor, rules agent;
-* ``oracle_goal``: the same with the true goal point (separates query errors from navigation);
+* ``oracle_goal``: the same with the true goal point and footprint (separates query errors from navigation);
 * ``grid_local``: the query and plan of ``lognav``, the live-map grid planner in place of the
   learned one (the local-planning ablation's classical side).
 

@@ -16,7 +16,8 @@ already there, so an interrupted run resumes. Ground truth enters only here, for
   ``stopped_short`` (arrived at the approach point, which is not within 1.0 m of the goal).
 
 ``oracle=True`` gives the agent the true goal point (the goal instance nearest the start,
-geodesically) instead of the query's answer: it separates query errors from navigation errors.
+geodesically) and its footprint instead of the query's answer: it separates query errors from
+navigation errors.
 """
 
 from __future__ import annotations
@@ -92,11 +93,22 @@ def _append(path: Path, record: dict) -> None:
         f.flush()
 
 
+def outline_points(corners, spacing: float = 0.05) -> np.ndarray:
+    """(k, 2) float [m]: points every ``spacing`` [m] along the closed polygon ``corners`` ((n, 2))."""
+    corners = np.asarray(corners, float).reshape(-1, 2)
+    out = []
+    for a, b in zip(corners, np.roll(corners, -1, axis=0)):
+        n = max(int(np.ceil(np.linalg.norm(b - a) / spacing)), 1)
+        out.append(a + (b - a) * (np.arange(n) / n)[:, None])
+    return np.vstack(out)
+
+
 def _instruction(episode, scene, grid, geometry, oracle: bool, camera: Camera) -> Instruction:
     if oracle:
         ids = episode.goal_instance_ids
         best = min(ids, key=lambda i: geometry.distance(episode.start[:2], [i]))
-        return Instruction(p_end=tuple(float(v) for v in scene.object(best).position))
+        obj = scene.object(best)
+        return Instruction(p_end=tuple(float(v) for v in obj.position), outline=outline_points(obj.footprint()))
     if episode.task == "instancenav_image":
         obs = camera.render(np.asarray(episode.goal["image_world_T_cam"], float))
         crop = crop_instance(obs.rgb, obs.instance == episode.goal["instance_id"])

@@ -150,6 +150,8 @@ class Executor:
             raise ValueError("ExecutorConfig.planner == 'learned' needs a LocalPlanner")
         self.log = ExecutionLog()
         self.plan: GlobalPlan | None = None
+        self.p_end: np.ndarray | None = None
+        self.goal_outline: np.ndarray | None = None
         self.segment = 0
         self.last: StepResult | None = None
         self.blocked_entrances: set = set()
@@ -165,32 +167,35 @@ class Executor:
     def pose(self):
         return self.last.pose
 
-    def plan_to(self, p_end) -> GlobalPlan:
-        """A fresh global plan from the current position to ``p_end``, avoiding what was found blocked."""
-        return self.plan_to_nearest(np.asarray(p_end, float)[None])
+    def plan_to(self, p_end, outline=None) -> GlobalPlan:
+        """A fresh global plan from the current position to ``p_end`` (with the goal's ``outline``,
+        (k, 2) world frame [m], if known), avoiding what was found blocked."""
+        return self.plan_to_nearest(np.asarray(p_end, float)[None], None if outline is None else [outline])
 
-    def plan_to_nearest(self, goals) -> GlobalPlan:
+    def plan_to_nearest(self, goals, outlines=None) -> GlobalPlan:
         """A fresh plan to whichever of the goal points ``goals`` ((k, 3) or (k, 2), world frame [m])
         has the shortest plan (ObjectNav: any instance will do); raises the last :class:`PlanError`
-        if none can be planned to."""
+        if none can be planned to. ``outlines``: per goal, its object's points in the plane
+        ((m, 2) [m], :func:`~lognav.planning.global_plan.goal_outline`) or None."""
         goals = np.asarray(goals, float).reshape(len(goals), -1)
+        outlines = list(outlines) if outlines is not None else [None] * len(goals)
         clearance = (self.occupancy.config.agent_radius if self.plan_config.clearance is None
                      else self.plan_config.clearance)
         reachable = reachable_mask(self.occupancy, self.pose.xy, clearance, self.plan_config.start_snap)
         best, error = None, None
-        for goal in goals:
+        for goal, outline in zip(goals, outlines):
             try:
                 plan = plan_global(self.graph, self.occupancy, self.pose.xy, goal, self.plan_config,
                                    avoid_entrances=self.blocked_entrances, avoid_edges=self.blocked_edges,
-                                   reachable=reachable)
+                                   reachable=reachable, outline=outline)
             except PlanError as exc:
                 error = exc
                 continue
-            if best is None or plan.length < best[1].length:
-                best = (goal, plan)
+            if best is None or plan.length < best[2].length:
+                best = (goal, outline, plan)
         if best is None:
             raise error
-        self.p_end, self.plan = best
+        self.p_end, self.goal_outline, self.plan = best
         self.segment = 0
         self._reset_segment()
         return self.plan
@@ -271,7 +276,7 @@ class Executor:
             self.blocked_entrances.add(entrance)
         if edge is not None:
             self.blocked_edges.add(edge)
-        return self.plan_to(self.p_end)
+        return self.plan_to(self.p_end, self.goal_outline)
 
     def _grid_path(self, target) -> np.ndarray | None:
         """(n, 2) world waypoints to ``target`` on the live map, or None."""
