@@ -6,13 +6,13 @@ import pytest
 from lognav.bench.navigation import _houses, suite_figures
 
 
-def _record(scene, task, success, spl):
-    return {"scene": scene, "task": task, "success": success, "spl": spl, "path_length_m": 3.0, "local_replans": 0,
+def _record(house, task, success, spl, scene=None):
+    return {"house": house, "scene": scene or house, "task": task, "success": success, "spl": spl, "path_length_m": 3.0, "local_replans": 0,
             "global_replans": 0, "collisions": 0, "failure_cause": None if success else "stuck"}
 
 
-def test_suites_are_told_apart_by_scene_name():
-    records = [_record("procedural_10000", "objectnav", True, 0.8), _record("procthor_house_1", "objectnav", False, 0.0),
+def test_suites_are_told_apart_by_house_name():
+    records = [_record("procedural_10000", "objectnav", True, 0.8), _record("procthor_house_1", "objectnav", False, 0.0, scene="house_1"),
                _record("home_10000", "objectnav", True, 0.6), _record("home_10001", "objectnav", True, 0.4)]
     f = suite_figures("lognav", records)
     assert f["lognav_objectnav_sr"] == 0.75 and f["lognav_objectnav_n"] == 4
@@ -23,6 +23,9 @@ def test_suites_are_told_apart_by_scene_name():
 
 
 def test_house_list_holds_each_suite():
+    procthor = _houses((), 1)
+    if procthor:  # the shipped houses' scenes are named by their files (house_0), not by the suite
+        assert procthor[0][0] == "procthor_house_0" and procthor[0][1]().name == "house_0"
     names = [name for name, _ in _houses((10000,), 0, (10001,))]
     assert names == ["procedural_10000", "home_10001"]
     scene = dict(_houses((), 0, (10001,)))["home_10001"]()

@@ -88,6 +88,8 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
             path = folder / f"{name}-{scene_digest(scene)}.jsonl"
             recs = run_house(scene, path, cfg, encoder=encoder, planner=planner if cfg.planner == "learned" else None,
                              cache_dir=cache_dir, progress=progress)
+            for r in recs:
+                r["house"] = name  # the suite's name (a ProcTHOR scene is named by its file: house_3)
             per_house.setdefault(variant, {})[name] = summarize(recs)
             records += recs
         durations[variant] = round(time.perf_counter() - t0, 1)
@@ -108,9 +110,10 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
 
 def suite_figures(variant: str, records: list[dict]) -> dict:
     """``<variant>_[<suite>_]<task>_{sr,spl,n}`` of episode records, pooled and per house suite
-    (:data:`SUITES`, by scene name; a suite without records is left out)."""
+    (:data:`SUITES`, by the benchmark's house name, else the scene's; a suite without records is left out)."""
     figures = {}
-    suites = [("", records)] + [(prefix, [r for r in records if r["scene"].startswith(name)]) for prefix, name in SUITES]
+    suites = [("", records)] + [(prefix, [r for r in records if r.get("house", r["scene"]).startswith(name)])
+                                for prefix, name in SUITES]
     for suite, rs in suites:
         if suite and not rs:
             continue
