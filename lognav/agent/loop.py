@@ -79,7 +79,8 @@ class AgentLoopConfig:
     """Text and image goals: the goal object's outline is the map's points scored within this of
     ``p_end`` (:func:`~lognav.planning.global_plan.goal_outline`; chosen on tuning houses, where
     0.08 was the largest margin whose points all lay on the goal), and the robot stops
-    ``GlobalPlanConfig.outline_stop_radius`` from the outline rather than from ``p_end``. ``None``: from ``p_end`` alone."""
+    ``GlobalPlanConfig.outline_stop_radius`` from the outline rather than from ``p_end``.
+    ``None``: from ``p_end`` alone."""
 
 
 @dataclass
