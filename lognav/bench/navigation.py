@@ -138,12 +138,14 @@ def _encoder_identity(encoder) -> dict:
 
 
 def _navigation_digest() -> str:
-    """sha256 of the navigation code (agent, planning, eval): records made by older code are not reused."""
+    """sha256 of the navigation code (agent, planning, eval, the ObjectNav alternatives): records
+    made by older code are not reused."""
     root = Path(__file__).resolve().parents[1]
     h = hashlib.sha256()
     for sub in ("agent", "planning", "eval"):
         for p in sorted((root / sub).rglob("*.py")):
             h.update(p.read_bytes())
+    h.update((root / "memory" / "alternatives.py").read_bytes())  # not mapping code, so not in code_digest
     return h.hexdigest()
 
 

@@ -20,12 +20,17 @@ import numpy as np
 class AlternativesConfig:
     """Which peaks of a text query's scores are kept as alternatives."""
 
-    gap: float = 0.05
-    """A peak whose smoothed score is within this of the best one's may be an alternative."""
+    gap: float = 0.2
+    """A peak whose smoothed score is within this of the best one's may be an alternative. Chosen on
+    tuning houses (rows 9000-9003, homes 9000-9002, 137 ObjectNav goals): every peak that passed
+    the not-found rule lay on a goal instance for gaps up to 0.5, so the margin rule, not the gap,
+    keeps wrong objects out; the gap bounds the work. Going to the nearest candidate raised the
+    share of the shortest path kept (shortest / geodesic to the chosen place) from 0.81 to 0.87
+    (rows) and 0.79 to 0.81 (homes) between gaps 0.05 and 0.2, and nothing beyond."""
     separation: float = 1.0
     """Peaks closer than this to a kept one are the same object [m]."""
-    max_alternatives: int = 4
-    """At most this many alternatives (besides the best point)."""
+    max_alternatives: int = 8
+    """At most this many alternatives (besides the best point); each costs one global plan."""
 
 
 def text_alternatives(query, result, goal: str, config: AlternativesConfig | None = None) -> np.ndarray:
