@@ -78,3 +78,30 @@ def test_instance_nav_image_goal_shows_the_instance_from_1_to_2_m(small_house, s
 def test_unknown_task_is_rejected(small_house):
     with pytest.raises(ValueError, match="unknown task"):
         make_episodes(small_house, "pointnav", 1, 0)
+
+
+def test_a_tv_on_a_cabinet_is_as_far_as_the_robot_stands_in_front_of_it():
+    """The view-point rule: a robot 0.5 m in front of a TV standing on a cabinet succeeds; the earlier
+    ring rule measured it to the ring of cells beside the cabinet's ends (over 1 m)."""
+    cabinet = SceneObject(1, "cabinet", "r", [3.0, 3.7, 0.0], 0.0, [1.28, 0.48, 0.8])
+    tv = SceneObject(2, "tv", "r", [3.0, 3.8, 0.8], 0.0, [1.16, 0.2, 0.6])
+    grid = NavGrid(box_room_scene(6.0, 4.0, [cabinet, tv]))
+    in_front = (3.0, 3.2)  # 0.5 m from the TV's front face, 0.26 m from the cabinet's
+    assert grid.is_traversable(in_front)
+    assert GoalGeometry(grid).distance(in_front, [2]) == pytest.approx(0.5, abs=0.06)
+    assert GoalGeometry(grid, rule="ring").distance(in_front, [2]) > SUCCESS_DISTANCE
+
+
+def test_an_object_behind_a_wall_is_reached_through_the_door():
+    from test_navigation import ring_scene  # rooms a | b split by a wall at x = 4 with a door at y 1-2
+
+    scene = ring_scene()
+    scene.objects.append(SceneObject(7, "chair", "a", [3.6, 0.5, 0.0], 0.0, [0.5, 0.5, 0.9]))
+    grid = NavGrid(scene)
+    behind = (4.3, 0.5)  # 0.45 m from the chair, on the wall's far side
+    assert grid.is_traversable(behind)
+    geo = GoalGeometry(grid)
+    assert geo.distance(behind, [7]) > SUCCESS_DISTANCE  # round through the door (1.3 m), not through the wall
+    assert geo.distance((3.0, 0.5), [7]) == pytest.approx(0.35, abs=0.06)
+    with pytest.raises(ValueError, match="rule"):
+        GoalGeometry(grid, rule="nearest")

@@ -120,6 +120,8 @@ def suite_figures(variant: str, records: list[dict]) -> dict:
         for task, s in summarize(rs).items():
             figures[f"{variant}_{suite}{task}_sr"] = s["sr"]
             figures[f"{variant}_{suite}{task}_spl"] = s["spl"]
+            if "sr_ring" in s:  # the same stops under the success rule before view points
+                figures[f"{variant}_{suite}{task}_sr_ring"] = s["sr_ring"]
             figures[f"{variant}_{suite}{task}_n"] = s["n"]
     return figures
 

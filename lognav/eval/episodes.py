@@ -2,13 +2,22 @@
 
 Success convention (stated once, used everywhere): the agent succeeds when it stops with its
 centre within :data:`~lognav.eval.metrics.SUCCESS_DISTANCE` = 1.0 m *geodesic* distance of a goal
-instance. The geodesic distance to an object is measured on the traversable grid to the ring of
-cells that touch the object (centre within ``agent radius + 0.1 m`` of its footprint) plus that
-ring's radius, i.e. approximately centre-to-surface along a walkable path. Habitat instead
-measures 0.1 m to precomputed view points within 1 m of the object; ours is comparable in extent.
+instance. The distance of a place ``x`` to an object is
+
+    d(x) = min over view points c of  geodesic(x, c) + |c - footprint|
+
+where the *view points* are the traversable cells whose centre lies within 1.0 m (planar) of the
+object's footprint with no wall between it and the footprint's nearest point or centre (a doorway
+does not block; furniture does not either), the way habitat's ObjectNav
+measures to view points within 1 m of the object. In open floor this is the centre-to-surface
+distance along a walkable path; a robot in front of a TV on a cabinet is as far as it stands, not as
+far as the cabinet's ends. Up to commit 31741cf the distance went to the *nearest* ring of
+traversable cells round the footprint instead (``rule="ring"``, kept to compare): it scored a robot
+standing 0.4-0.8 m from an object on or behind furniture 1.05-4.8 m away.
 
 The *success positions* of an episode are the traversable cells within 1.0 m of a goal instance;
-its *shortest length* ``l`` is the geodesic distance from the start to the nearest of them.
+its *shortest length* ``l`` is the geodesic distance from the start to the nearest of them
+(``d(start) - 1.0``: ``d`` falls by 1 m per metre walked along a shortest path).
 """
 
 from __future__ import annotations
@@ -18,7 +27,11 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
-from shapely.geometry import Point, Polygon
+import shapely
+from scipy.sparse import bmat, coo_matrix
+from scipy.sparse.csgraph import dijkstra
+from shapely.geometry import LineString, Polygon
+from shapely.ops import unary_union
 
 from ..categories import GOAL_CATEGORIES, check_goal_category
 from ..errors import SceneError
@@ -41,34 +54,92 @@ class GoalGeometry:
     Parameters
     ----------
     grid : NavGrid
+    rule : {"viewpoint", "ring"}
+        ``"viewpoint"`` (the success convention of this module) or ``"ring"`` (the rule before it,
+        kept to compare tables).
     """
 
-    def __init__(self, grid: NavGrid):
-        self.grid = grid
+    def __init__(self, grid: NavGrid, rule: str = "viewpoint"):
+        if rule not in ("viewpoint", "ring"):
+            raise ValueError(f"unknown success distance rule {rule!r}; expected 'viewpoint' or 'ring'")
+        self.grid, self.rule = grid, rule
         self._fields: dict[int, np.ndarray] = {}
+        self._walls = None
+
+    def _candidates(self, obj):
+        """(cells (k, 2) int, planar distance to the footprint (k,) [m], nearest footprint points (k, 2))
+        of the traversable cells near the object."""
+        xs, ys = self.grid.cell_centers()
+        lo = obj.footprint().min(0) - 1.5
+        hi = obj.footprint().max(0) + 1.5
+        near = (xs > lo[0]) & (xs < hi[0]) & (ys > lo[1]) & (ys < hi[1]) & self.grid.traversable
+        cells = np.argwhere(near)
+        points = shapely.points(xs[near], ys[near])
+        poly = Polygon(obj.footprint())
+        dist = shapely.distance(poly, points) if len(cells) else np.zeros(0)
+        return cells, np.asarray(dist, float), points, poly
+
+    def _wall_lines(self):
+        """The walls' solid stretches (door holes cut out) as one geometry: what blocks a view point."""
+        if self._walls is None:
+            pieces = []
+            for wall in self.grid.scene.walls:
+                d = wall.end - wall.start
+                length = float(np.linalg.norm(d))
+                if length < 1e-9:
+                    continue
+                u = d / length
+                cuts = sorted((a, b) for a, b, bottom, _ in wall.holes if bottom <= 0.05)  # doorways, not windows
+                at = 0.0
+                for a, b in cuts + [(length, length)]:
+                    if a > at + 1e-6:
+                        pieces.append(LineString([wall.start + u * at, wall.start + u * a]))
+                    at = max(at, b)
+            self._walls = unary_union(pieces) if pieces else None
+        return self._walls
 
     def object_field(self, instance_id: int) -> np.ndarray:
-        """(rows, cols) float: geodesic distance from each cell to the object [m] (inf if unreachable)."""
+        """(rows, cols) float: distance from each cell to the object [m] (inf if unreachable)."""
         if instance_id not in self._fields:
             obj = self.grid.scene.object(instance_id)
-            xs, ys = self.grid.cell_centers()
-            poly = Polygon(obj.footprint())
-            # distance of every candidate cell centre to the footprint, only near the object
-            lo = obj.footprint().min(0) - 1.5
-            hi = obj.footprint().max(0) + 1.5
-            near = (xs > lo[0]) & (xs < hi[0]) & (ys > lo[1]) & (ys < hi[1]) & self.grid.traversable
-            cells = np.argwhere(near)
-            dist = np.array([poly.distance(Point(xs[r, c], ys[r, c])) for r, c in cells]) if len(cells) else np.array([])
-            ring_radius = self.grid.agent.radius + TOUCH_MARGIN
-            field_ = np.full(self.grid.shape, np.inf)
-            while ring_radius <= SUCCESS_DISTANCE + 1e-9:
-                ring = cells[dist <= ring_radius]
-                if len(ring):
-                    field_ = self.grid.distance_field(ring) + ring_radius
-                    break
-                ring_radius += 0.1
+            cells, dist, points, poly = self._candidates(obj)
+            if self.rule == "ring":
+                field_ = self._ring_field(cells, dist)
+            else:
+                keep = dist <= SUCCESS_DISTANCE
+                walls = self._wall_lines()
+                if walls is not None and keep.any():
+                    # in sight: the nearest surface point and the centre (an object through a wall is
+                    # seen from its own side only)
+                    near_line = shapely.shortest_line(points[keep], poly)
+                    centre_line = shapely.shortest_line(points[keep], poly.centroid)
+                    hidden = shapely.intersects(near_line, walls) | shapely.intersects(centre_line, walls)
+                    keep[np.flatnonzero(keep)[hidden]] = False
+                field_ = self._weighted_field(cells[keep], dist[keep])
             self._fields[instance_id] = field_
         return self._fields[instance_id]
+
+    def _ring_field(self, cells, dist) -> np.ndarray:
+        ring_radius = self.grid.agent.radius + TOUCH_MARGIN
+        while ring_radius <= SUCCESS_DISTANCE + 1e-9:
+            ring = cells[dist <= ring_radius]
+            if len(ring):
+                return self.grid.distance_field(ring) + ring_radius
+            ring_radius += 0.1
+        return np.full(self.grid.shape, np.inf)
+
+    def _weighted_field(self, cells, offsets) -> np.ndarray:
+        """min over seeds c of geodesic(x, c) + offsets[c], every cell x: one Dijkstra from a virtual
+        node joined to each seed by an edge of its offset."""
+        if not len(cells):
+            return np.full(self.grid.shape, np.inf)
+        graph = self.grid._graph  # the grid's own 8-connected traversability graph
+        n = graph.shape[0]
+        seeds = cells[:, 0] * self.grid.shape[1] + cells[:, 1]
+        link = coo_matrix((np.maximum(offsets, 1e-9), (np.full(len(seeds), n), seeds)), shape=(n + 1, n + 1))
+        augmented = (bmat([[graph, None], [None, coo_matrix((1, 1))]], format="csr") + link.tocsr())
+        dist = dijkstra(augmented, directed=False, indices=n)[:n]
+        return dist.reshape(self.grid.shape)
 
     def goal_field(self, instance_ids) -> np.ndarray:
         """Distance to the nearest of several instances [m]."""

@@ -6,8 +6,10 @@ one agent task (:class:`lognav.agent.loop.NavigationAgent`, rules backend unless
 Each record is appended to a JSON-lines file as the episode finishes; a rerun skips the episodes
 already there, so an interrupted run resumes. Ground truth enters only here, for scoring:
 
-* success: the robot stopped within 1.0 m (geodesic on the true navigable grid) of a goal
-  instance (:data:`lognav.eval.metrics.SUCCESS_DISTANCE`);
+* success: the robot stopped within 1.0 m (geodesic on the true navigable grid, to the goal's view
+  points: :mod:`lognav.eval.episodes`) of a goal instance (:data:`lognav.eval.metrics.SUCCESS_DISTANCE`);
+  each record also keeps the distance and success under the rule used before (``*_ring``), so
+  tables made with it can be compared;
 * SPL (Anderson et al. 2018): :func:`lognav.eval.metrics.spl` with the episode's geodesic
   shortest length and the path the robot really drove;
 * failure cause of an unsuccessful episode: ``not_found`` (the query said "not found"),
@@ -117,11 +119,13 @@ def _instruction(episode, scene, grid, geometry, oracle: bool, camera: Camera) -
     return Instruction(text=episode.goal["text"], any_instance=episode.task == "objectnav")
 
 
-def score_episode(episode, result, env: Env, scene, geometry: GoalGeometry) -> dict:
-    """The record of one finished episode (see the module docstring)."""
+def score_episode(episode, result, env: Env, scene, geometry: GoalGeometry, ring: GoalGeometry | None = None) -> dict:
+    """The record of one finished episode (see the module docstring); ``ring``: the same grid's
+    geometry under the earlier ``"ring"`` rule, for the ``*_ring`` fields."""
     path = env.true_path
     stop = path[-1]
     distance = geometry.distance(stop, episode.goal_instance_ids)
+    ring_distance = None if ring is None else ring.distance(stop, episode.goal_instance_ids)
     success = bool(distance <= SUCCESS_DISTANCE)
     length = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum()) if len(path) > 1 else 0.0
     p_end_ok = None
@@ -140,6 +144,8 @@ def score_episode(episode, result, env: Env, scene, geometry: GoalGeometry) -> d
     return {"episode_id": episode.episode_id, "scene": episode.scene, "task": episode.task, "goal": episode.goal.get("text"),
             "start": episode.start, "p_end": result.p_end, "p_end_correct": p_end_ok, "stop": np.round(stop, 3).tolist(),
             "distance_to_goal_m": round(float(distance), 3), "success": success,
+            **({} if ring_distance is None else {"distance_to_goal_ring_m": round(float(ring_distance), 3),
+                                                 "success_ring": bool(ring_distance <= SUCCESS_DISTANCE)}),
             "spl": round(float(spl([success], [episode.shortest_length], [length])), 4),
             "shortest_length_m": episode.shortest_length, "path_length_m": round(length, 3), "collisions": env.collisions,
             "outcome": result.outcome, "reason": result.reason, "failure_cause": cause,
@@ -162,7 +168,7 @@ def run_house(scene, records_path, config: RunnerConfig | None = None, encoder=N
     if planner is None and cfg.planner == "learned":
         planner = LocalPlanner.load()
     grid = NavGrid(scene)
-    geometry = GoalGeometry(grid)
+    geometry, ring = GoalGeometry(grid), GoalGeometry(grid, rule="ring")
     goal_camera = Camera(scene, CameraConfig(width=320, height=240))
     env = Env(scene, CameraConfig(width=cfg.nav_width, height=cfg.nav_height), grid=grid)
     agent = NavigationAgent(env, graph, mapped.bundle.occupancy, query=query, planner=planner,
@@ -175,7 +181,7 @@ def run_house(scene, records_path, config: RunnerConfig | None = None, encoder=N
                 continue
             instruction = _instruction(ep, scene, grid, geometry, cfg.oracle, goal_camera)
             result = agent.run(instruction, Pose2D(*ep.start))
-            _append(records_path, score_episode(ep, result, env, scene, geometry))
+            _append(records_path, score_episode(ep, result, env, scene, geometry, ring))
     return [r for r in read_records(records_path)]
 
 
@@ -192,6 +198,8 @@ def summarize(records: list[dict]) -> dict:
             if r["failure_cause"]:
                 causes[r["failure_cause"]] = causes.get(r["failure_cause"], 0) + 1
         out[task] = {"n": len(rs), "sr": round(success_rate([r["success"] for r in rs]), 4),
+                     **({"sr_ring": round(success_rate([r["success_ring"] for r in rs]), 4)}
+                        if all("success_ring" in r for r in rs) else {}),
                      "spl": round(float(np.mean([r["spl"] for r in rs])), 4),
                      "path_length_m_mean": round(float(np.mean([r["path_length_m"] for r in rs])), 2),
                      "local_replans_mean": round(float(np.mean([r["local_replans"] for r in rs])), 2),
