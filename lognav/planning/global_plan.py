@@ -59,12 +59,14 @@ class GlobalPlanConfig:
     """The approach point is the reachable cell within this planar distance of ``p_end`` that is
     nearest the start along the reachable space [m]: success asks 1.0 m from the object, less the
     executor's 0.25 m goal tolerance. Where no reachable cell is this close, the nearest one."""
-    outline_stop_radius: float = 0.6
+    outline_stop_radius: float = 0.7
     """``stop_radius`` where the goal's outline is known (:func:`goal_outline`): the distance is to
     the nearest outline point, so a large object (a bed, a couch) is approached from its near side,
-    not from beside its centre [m]. Smaller than ``stop_radius``: an outline point can lie on the
-    object's edge, and the success distance is geodesic (on tuning houses 0.75 m from a true
-    footprint stopped short of 1.0 m in 9 % of the episodes)."""
+    not from beside its centre [m]. Chosen on tuning houses (rows 9000-9003, homes 9000-9002, 420
+    episodes per variant) under the view-point success rule: 0.6 / 0.7 / 0.75 / 0.85 gave the
+    oracle SR 0.99-1.0 up to 0.75 and 0.62-0.71 at 0.85 (0.85 plus the 0.25 m goal tolerance
+    overshoots 1.0 m), SPL rising 0.851 -> 0.857 -> 0.870 (rows); LOG-Nav SPL 0.843 -> 0.853 ->
+    0.852 (rows) and 0.834 -> 0.844 -> 0.843 (homes), one more stop short at 0.75 in the homes."""
 
 
 @dataclass
