@@ -46,3 +46,23 @@ def test_episode_records_are_keyed_by_scene_content_and_tower_weights(tmp_path):
     ident = _encoder_identity(enc)
     assert ident["name"] == "lit-sbert" and len(ident["weights_sha256"]) == 64
     assert enc.weights_path is not None and enc.weights_path.exists()
+
+
+def test_ring_spl_uses_the_ring_rules_own_shortest_length(small_house, small_grid):
+    from lognav.bench.navigation import add_ring_spl
+    from lognav.eval.episodes import GoalGeometry, make_episodes
+    from lognav.eval.metrics import SUCCESS_DISTANCE
+    from lognav.eval.runner import RunnerConfig
+
+    cfg = RunnerConfig(tasks=("objectnav",), episodes_per_task=3)
+    episodes = make_episodes(small_house, "objectnav", 3, cfg.episode_seed, grid=small_grid).episodes
+    ring = GoalGeometry(small_grid, rule="ring")
+    shortest = [ring.distance(e.start[:2], e.goal_instance_ids) - SUCCESS_DISTANCE for e in episodes]
+    records = [{"episode_id": e.episode_id, "task": "objectnav", "start": e.start, "success_ring": ok,
+                "path_length_m": 2 * s} for e, ok, s in zip(episodes, (True, True, False), shortest)]
+    records.append({"episode_id": "x", "task": "objectnav", "start": [0, 0, 0]})  # no ring fields: left alone
+    add_ring_spl(records, small_house, cfg)
+    assert [r.get("spl_ring") for r in records] == [pytest.approx(0.5, abs=1e-3), pytest.approx(0.5, abs=1e-3), 0.0, None]
+    f = suite_figures("v", [dict(r, scene="s", success=True, spl=0.0, local_replans=0, global_replans=0, collisions=0,
+                                 failure_cause=None) for r in records[:3]])
+    assert f["v_objectnav_spl_ring"] == pytest.approx(1 / 3, abs=1e-3)
