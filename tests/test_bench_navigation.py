@@ -1,6 +1,7 @@
 """The navigation benchmark's house suites and per-suite figures (the episodes themselves are run by
 ``lognav bench navigation``; ``notebooks/02_navigation_episode.ipynb`` runs one in the tests)."""
 
+import numpy as np
 import pytest
 
 from lognav.bench.navigation import _houses, suite_figures
@@ -49,20 +50,26 @@ def test_episode_records_are_keyed_by_scene_content_and_tower_weights(tmp_path):
 
 
 def test_ring_spl_uses_the_ring_rules_own_shortest_length(small_house, small_grid):
-    from lognav.bench.navigation import add_ring_spl
+    from types import SimpleNamespace
+
     from lognav.eval.episodes import GoalGeometry, make_episodes
     from lognav.eval.metrics import SUCCESS_DISTANCE
-    from lognav.eval.runner import RunnerConfig
+    from lognav.eval.runner import score_episode
 
-    cfg = RunnerConfig(tasks=("objectnav",), episodes_per_task=3)
-    episodes = make_episodes(small_house, "objectnav", 3, cfg.episode_seed, grid=small_grid).episodes
+    episode = make_episodes(small_house, "objectnav", 1, 0, grid=small_grid).episodes[0]
     ring = GoalGeometry(small_grid, rule="ring")
-    shortest = [ring.distance(e.start[:2], e.goal_instance_ids) - SUCCESS_DISTANCE for e in episodes]
-    records = [{"episode_id": e.episode_id, "task": "objectnav", "start": e.start, "success_ring": ok,
-                "path_length_m": 2 * s} for e, ok, s in zip(episodes, (True, True, False), shortest)]
-    records.append({"episode_id": "x", "task": "objectnav", "start": [0, 0, 0]})  # no ring fields: left alone
-    add_ring_spl(records, small_house, cfg)
-    assert [r.get("spl_ring") for r in records] == [pytest.approx(0.5, abs=1e-3), pytest.approx(0.5, abs=1e-3), 0.0, None]
-    f = suite_figures("v", [dict(r, scene="s", success=True, spl=0.0, local_replans=0, global_replans=0, collisions=0,
-                                 failure_cause=None) for r in records[:3]])
-    assert f["v_objectnav_spl_ring"] == pytest.approx(1 / 3, abs=1e-3)
+    shortest = ring.distance(episode.start[:2], episode.goal_instance_ids) - SUCCESS_DISTANCE
+    execution = {"local_replans": 0, "global_replans": 0, "steps": 0, "troubles": {}, "planner_calls": {}, "step_ms_median": None}
+    result = SimpleNamespace(p_end=None, failure=None, outcome="arrived", reason="", execution=execution, seconds=0.0)
+    # a stop at a success position under both rules, after a 2 m out-and-back detour
+    stop = next(p for p in episode.success_positions if ring.distance(p, episode.goal_instance_ids) <= SUCCESS_DISTANCE)
+    start = np.asarray(episode.start[:2])
+    env = SimpleNamespace(true_path=np.array([start, start + [1.0, 0.0], start, stop]), collisions=0)
+    length = float(np.linalg.norm(np.diff(env.true_path, axis=0), axis=1).sum())
+    assert length > shortest  # the ratio below is not trivially 1
+    record = score_episode(episode, result, env, small_house, GoalGeometry(small_grid), ring)
+    assert record["success_ring"]
+    assert record["spl_ring"] == pytest.approx(shortest / max(length, shortest), abs=1e-3)
+    assert "spl_ring" not in score_episode(episode, result, env, small_house, GoalGeometry(small_grid))
+    f = suite_figures("v", [dict(record, house="procedural_1"), dict(record, house="procedural_2", spl_ring=0.0)])
+    assert f["v_objectnav_spl_ring"] == pytest.approx(record["spl_ring"] / 2, abs=1e-4)

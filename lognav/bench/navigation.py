@@ -28,16 +28,11 @@ from pathlib import Path
 
 from tqdm.auto import tqdm
 
-import numpy as np
-
 from ..encoders import load_encoder
-from ..eval.episodes import GoalGeometry, make_episodes
-from ..eval.metrics import SUCCESS_DISTANCE, spl
 from ..eval.runner import RunnerConfig, read_records, run_house, summarize
 from ..io.cache import cache_root
 from ..planning.local_planner import LocalPlanner
-from ..provenance import code_digest, provenance, write_json
-from ..scenes.navigability import NavGrid
+from ..provenance import code_digest, imported_files, provenance, write_json
 from ..seeds import DEFAULT_EVAL_HOUSES
 from .suites import house_suites
 
@@ -95,7 +90,6 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
                              cache_dir=cache_dir, progress=progress)
             for r in recs:
                 r["house"] = name  # the suite's name (a ProcTHOR scene is named by its file: house_3)
-            add_ring_spl(recs, scene, cfg)
             per_house.setdefault(variant, {})[name] = summarize(recs)
             records += recs
         durations[variant] = round(time.perf_counter() - t0, 1)
@@ -126,33 +120,11 @@ def suite_figures(variant: str, records: list[dict]) -> dict:
         for task, s in summarize(rs).items():
             figures[f"{variant}_{suite}{task}_sr"] = s["sr"]
             figures[f"{variant}_{suite}{task}_spl"] = s["spl"]
-            if "sr_ring" in s:  # the same stops under the success rule before view points
-                figures[f"{variant}_{suite}{task}_sr_ring"] = s["sr_ring"]
-            task_records = [r for r in rs if task == "all" or r["task"] == task]
-            if task_records and all("spl_ring" in r for r in task_records):
-                figures[f"{variant}_{suite}{task}_spl_ring"] = round(float(np.mean([r["spl_ring"] for r in task_records])), 4)
+            for key in ("sr_ring", "spl_ring"):  # the same stops under the success rule before view points
+                if key in s:
+                    figures[f"{variant}_{suite}{task}_{key}"] = s[key]
             figures[f"{variant}_{suite}{task}_n"] = s["n"]
     return figures
-
-
-def add_ring_spl(records: list[dict], scene, config: RunnerConfig) -> None:
-    """Add ``spl_ring`` to records that have ``success_ring``: SPL under the earlier ring success rule
-    (:class:`~lognav.eval.episodes.GoalGeometry` ``rule="ring"``), with that rule's shortest length
-    from the episode's start (the episodes are drawn under the view-point rule, so it is recomputed
-    here from the same episode sets)."""
-    todo = [r for r in records if "success_ring" in r and "spl_ring" not in r]
-    if not todo:
-        return
-    grid = NavGrid(scene)
-    ids = {}
-    for task in sorted({r["task"] for r in todo}):
-        episodes = make_episodes(scene, task, config.episodes_per_task, config.episode_seed, grid=grid)
-        ids.update({e.episode_id: e.goal_instance_ids for e in episodes.episodes})
-    ring = GoalGeometry(grid, rule="ring")
-    for r in todo:
-        shortest = max(0.0, ring.distance(r["start"][:2], ids[r["episode_id"]]) - SUCCESS_DISTANCE)
-        r["spl_ring"] = (float(r["success_ring"]) if shortest == 0.0 else
-                         round(float(spl([r["success_ring"]], [shortest], [r["path_length_m"]])), 4))
 
 
 def scene_digest(scene) -> str:
@@ -169,14 +141,14 @@ def _encoder_identity(encoder) -> dict:
 
 
 def _navigation_digest() -> str:
-    """sha256 of the navigation code (agent, planning, eval, the ObjectNav alternatives): records
-    made by older code are not reused."""
+    """sha256 of the code an episode record depends on: every file the episode runner reaches
+    through its imports (the agent, planning, evaluation, the query and its alternatives, and the
+    mapping code too, which is keyed again on its own), so records made by older code are not reused."""
     root = Path(__file__).resolve().parents[1]
     h = hashlib.sha256()
-    for sub in ("agent", "planning", "eval"):
-        for p in sorted((root / sub).rglob("*.py")):
-            h.update(p.read_bytes())
-    h.update((root / "memory" / "alternatives.py").read_bytes())  # not mapping code, so not in code_digest
+    for path in imported_files(("eval/runner.py",)):
+        h.update(path.relative_to(root).as_posix().encode())
+        h.update(path.read_bytes())
     return h.hexdigest()
 
 

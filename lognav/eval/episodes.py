@@ -67,8 +67,9 @@ class GoalGeometry:
         self._walls = None
 
     def _candidates(self, obj):
-        """(cells (k, 2) int, planar distance to the footprint (k,) [m], nearest footprint points (k, 2))
-        of the traversable cells near the object."""
+        """The traversable cells within 1.5 m of the object's bounding box: (cells (k, 2) int, their
+        planar distance to the footprint (k,) [m], their centres as shapely points (k,), the footprint
+        polygon)."""
         xs, ys = self.grid.cell_centers()
         lo = obj.footprint().min(0) - 1.5
         hi = obj.footprint().max(0) + 1.5
@@ -133,7 +134,7 @@ class GoalGeometry:
         node joined to each seed by an edge of its offset."""
         if not len(cells):
             return np.full(self.grid.shape, np.inf)
-        graph = self.grid._graph  # the grid's own 8-connected traversability graph
+        graph = self.grid._graph  # the grid's own 16-connected traversability graph
         n = graph.shape[0]
         seeds = cells[:, 0] * self.grid.shape[1] + cells[:, 1]
         link = coo_matrix((np.maximum(offsets, 1e-9), (np.full(len(seeds), n), seeds)), shape=(n + 1, n + 1))

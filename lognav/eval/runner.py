@@ -8,8 +8,8 @@ already there, so an interrupted run resumes. Ground truth enters only here, for
 
 * success: the robot stopped within 1.0 m (geodesic on the true navigable grid, to the goal's view
   points: :mod:`lognav.eval.episodes`) of a goal instance (:data:`lognav.eval.metrics.SUCCESS_DISTANCE`);
-  each record also keeps the distance and success under the rule used before (``*_ring``), so
-  tables made with it can be compared;
+  each record also keeps the distance, success and SPL under the rule used before (``*_ring``,
+  SPL with that rule's own shortest length), so tables made with it can be compared;
 * SPL (Anderson et al. 2018): :func:`lognav.eval.metrics.spl` with the episode's geodesic
   shortest length and the path the robot really drove;
 * failure cause of an unsuccessful episode: ``not_found`` (the query said "not found"),
@@ -121,13 +121,21 @@ def _instruction(episode, scene, grid, geometry, oracle: bool, camera: Camera) -
 
 def score_episode(episode, result, env: Env, scene, geometry: GoalGeometry, ring: GoalGeometry | None = None) -> dict:
     """The record of one finished episode (see the module docstring); ``ring``: the same grid's
-    geometry under the earlier ``"ring"`` rule, for the ``*_ring`` fields."""
+    geometry under the earlier ``"ring"`` rule, for the ``*_ring`` fields and ``spl_ring``."""
     path = env.true_path
     stop = path[-1]
     distance = geometry.distance(stop, episode.goal_instance_ids)
-    ring_distance = None if ring is None else ring.distance(stop, episode.goal_instance_ids)
+    ring_fields = {}
+    if ring is not None:  # the earlier rule, with its own shortest length from the same start
+        ring_distance = ring.distance(stop, episode.goal_instance_ids)
+        ring_success = bool(ring_distance <= SUCCESS_DISTANCE)
+        ring_shortest = max(0.0, ring.distance(episode.start[:2], episode.goal_instance_ids) - SUCCESS_DISTANCE)
+        ring_fields = {"distance_to_goal_ring_m": round(float(ring_distance), 3), "success_ring": ring_success}
     success = bool(distance <= SUCCESS_DISTANCE)
     length = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum()) if len(path) > 1 else 0.0
+    if ring is not None:
+        ring_fields["spl_ring"] = (float(ring_success) if ring_shortest == 0.0 else
+                                   round(float(spl([ring_success], [ring_shortest], [length])), 4))
     p_end_ok = None
     if result.p_end is not None:
         p_end_ok = bool(distance_to_instances(result.p_end, scene, episode.goal_instance_ids) <= LOCALIZATION_DISTANCE)
@@ -144,8 +152,7 @@ def score_episode(episode, result, env: Env, scene, geometry: GoalGeometry, ring
     return {"episode_id": episode.episode_id, "scene": episode.scene, "task": episode.task, "goal": episode.goal.get("text"),
             "start": episode.start, "p_end": result.p_end, "p_end_correct": p_end_ok, "stop": np.round(stop, 3).tolist(),
             "distance_to_goal_m": round(float(distance), 3), "success": success,
-            **({} if ring_distance is None else {"distance_to_goal_ring_m": round(float(ring_distance), 3),
-                                                 "success_ring": bool(ring_distance <= SUCCESS_DISTANCE)}),
+            **ring_fields,
             "spl": round(float(spl([success], [episode.shortest_length], [length])), 4),
             "shortest_length_m": episode.shortest_length, "path_length_m": round(length, 3), "collisions": env.collisions,
             "outcome": result.outcome, "reason": result.reason, "failure_cause": cause,
@@ -198,8 +205,9 @@ def summarize(records: list[dict]) -> dict:
             if r["failure_cause"]:
                 causes[r["failure_cause"]] = causes.get(r["failure_cause"], 0) + 1
         out[task] = {"n": len(rs), "sr": round(success_rate([r["success"] for r in rs]), 4),
-                     **({"sr_ring": round(success_rate([r["success_ring"] for r in rs]), 4)}
-                        if all("success_ring" in r for r in rs) else {}),
+                     **({"sr_ring": round(success_rate([r["success_ring"] for r in rs]), 4),
+                         "spl_ring": round(float(np.mean([r["spl_ring"] for r in rs])), 4)}
+                        if all("spl_ring" in r for r in rs) else {}),
                      "spl": round(float(np.mean([r["spl"] for r in rs])), 4),
                      "path_length_m_mean": round(float(np.mean([r["path_length_m"] for r in rs])), 2),
                      "local_replans_mean": round(float(np.mean([r["local_replans"] for r in rs])), 2),
