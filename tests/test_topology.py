@@ -275,3 +275,38 @@ def test_region_typing_accuracy_counts_each_type_of_a_merged_room():
 
     acc = type_accuracy_by_region([["closet", "bedroom"], ["bedroom", "bedroom"], ["dining room/kitchen", "kitchen"]])
     assert acc == {"bedroom": [1, 1], "closet": [0, 1], "dining room": [1, 1], "kitchen": [1, 1]}
+
+
+def partition_scene(height: float) -> Scene:
+    """Room [0, 5] x [0, 3] with a straight partition along y = 1.5 from x = 0 to 4.2, ``height``
+    high, leaving a 0.8 m gap to the east wall: a wall with a door flush with a corner when it
+    reaches the ceiling, a screen (furniture) when it stops below door height."""
+    outer = [(0, 0), (5, 0), (5, 3), (0, 3)]
+    walls = [Wall(f"w{i}", outer[i], outer[(i + 1) % 4]) for i in range(4)]
+    walls.append(Wall("p", (0, 1.5), (4.2, 1.5), height=height))
+    rooms = [Room("a", "bedroom", [(0, 0), (5, 0), (5, 1.5), (0, 1.5)]),
+             Room("b", "office", [(0, 1.5), (5, 1.5), (5, 3), (0, 3)])]
+    return Scene("partition", rooms, walls, [Door("d", np.array([4.6, 1.5]), 0.8, 0.0, ("a", "b"), "p")], [])
+
+
+@pytest.mark.parametrize("height, n_regions", [(2.6, 2), (1.8, 1)])
+def test_a_doorway_needs_jambs_that_reach_above_door_height(height, n_regions):
+    """A wall seen from both sides with a gap beside it is a doorway only when it reaches above
+    door height (overhead hits along it): a 1.8 m screen, shelf or shower panel is furniture."""
+    from dataclasses import replace
+
+    from lognav.memory.rooms import RoomSegConfig
+    from lognav.memory.topology import TopologyConfig
+
+    occ = scan_occupancy(partition_scene(height), n_poses=40, seed=1)
+    topo = build_topology(occ)
+    assert len(topo.region_ids) == n_regions
+    doors = [e for e in topo.entrance_ids if topo.graph.nodes[e]["entrance_kind"] == "door"]
+    assert len(doors) == n_regions - 1
+    if doors:
+        assert np.linalg.norm(topo.graph.nodes[doors[0]]["position"] - (4.6, 1.5)) < 0.3
+    # without the height cue (or on a map without overhead hits, a 2D scan) the screen is a wall
+    no_cue = TopologyConfig(segmentation=replace(RoomSegConfig(), jamb_min_tall=0.0))
+    assert len(build_topology(occ, config=no_cue).region_ids) == 2
+    occ.overhead[:] = 0
+    assert len(build_topology(occ).region_ids) == 2

@@ -23,12 +23,15 @@ small room, so no clearance threshold can tell them from the room)::
     3. doorways      from each end of a two-sided wall, walk along its line: observed-free cells
                      followed by an occupied cell (the other jamb) after door_min_width..door_max_width
                      make a doorway when both jambs are walls seen from both sides right at the gap
-                     (not furniture; not a perpendicular wall, which is how a corridor crossing looks)
-                     and the space on both sides of the gap is observed free; the jambs' lines are
-                     continued as walls through what is not free space;
+                     (not furniture; not a perpendicular wall, which is how a corridor crossing looks),
+                     both jambs reach above door height (overhead hits along them: a shower panel,
+                     a shelf or gym equipment seen from both sides does not) and the space on both
+                     sides of the gap is observed free; the jambs' lines are continued as walls
+                     through what is not free space;
        Doorways are also found under *lintels* (``lintels``): passable cells with overhead
-                     structure (points 2.2-2.45 m high) in a thin straight band, which finds a
-                     door that fills a whole wall between two corners, where no jamb shows;
+                     structure (points 2.2-2.45 m high) in a thin straight band whose floor was seen,
+                     with free space right beside it on both sides, which finds a door that fills a
+                     whole wall between two corners, where no jamb shows;
     4. seeds         connected components of observed-free cells (eroded by seed_erosion, so sensing
                      slits at wall joints join nothing) with walls and doorway gaps removed;
     5. watershed     the seeds flood the house's interior (free, furniture and enclosed unknown
@@ -115,6 +118,13 @@ class RoomSegConfig:
     """Overhead hits before a cell counts as under a lintel."""
     lintel_max_depth: float = 0.45
     """Thickest band of lintel cells across the doorway [m] (a wall plus sensing spread)."""
+    lintel_min_free: float = 0.8
+    """Share of a lintel band's cells observed free (the floor under a doorway is seen)."""
+    jamb_min_tall: float = 0.25
+    """Share of each doorway jamb's length (up to ``jamb_length``) with overhead structure
+    (:attr:`OccupancyMap.overhead`, points above door height) along it: walls reach the ceiling,
+    furniture (a shower screen, a shelf, gym equipment seen from both sides) does not. Not applied
+    to a map without overhead hits (a 2D scan); 0 disables it."""
 
 
 @dataclass
@@ -331,7 +341,10 @@ def _wall_pieces(occ: np.ndarray, free: np.ndarray, inside: np.ndarray, res: flo
         band = slice(r0, r1 + 1)
         e0, e1 = c0, c1
         if two_faced:
-            go = lambda c: free[band, c].mean() < 0.5 and inside[band, c].all()  # noqa: E731
+            # (a band that the resampling of a rotated map widened may show free cells beside a
+            # wall that is still there: half the band occupied continues it)
+            go = lambda c: ((free[band, c].mean() < 0.5 or occ[band, c].mean() >= 0.5)  # noqa: E731
+                            and inside[band, c].all())
         else:
             go = lambda c: occ[band, c].mean() >= 0.5  # noqa: E731
         e1 = _walk(e1, 1, go, perpendicular, band, occ.shape[1])
@@ -378,8 +391,24 @@ def _crossing_wall(occ, r0, r1, c, step, length: int) -> bool:
     return False
 
 
-def _doorway_gaps(pieces, occ: np.ndarray, free: np.ndarray, res: float, cfg: RoomSegConfig):
-    """Gaps along horizontal wall lines: list of (r0, r1, c0, c1) inclusive boxes of the gap."""
+def _tall_share(occ, tall, r0, r1, c, step, length) -> float:
+    """Share of the columns of the occupied run starting at column ``c`` (walking ``step``, at
+    most ``length``) with overhead structure beside or over the band ``r0..r1``."""
+    band = slice(max(0, r0 - 2), r1 + 3)
+    n = n_tall = 0
+    for _ in range(length):
+        if not (0 <= c < occ.shape[1]) or not occ[r0:r1 + 1, c].any():
+            break
+        n += 1
+        n_tall += bool(tall[band, c].any())
+        c += step
+    return n_tall / n if n else 0.0
+
+
+def _doorway_gaps(pieces, occ: np.ndarray, free: np.ndarray, res: float, cfg: RoomSegConfig,
+                  tall: np.ndarray | None = None):
+    """Gaps along horizontal wall lines: list of (r0, r1, c0, c1) inclusive boxes of the gap.
+    ``tall`` (rows, cols) bool marks cells with overhead structure (None: not checked)."""
     rows, cols = occ.shape
     min_gap = int(np.ceil(cfg.door_min_width / res))
     max_gap = int(np.floor(cfg.door_max_width / res))
@@ -426,6 +455,11 @@ def _doorway_gaps(pieces, occ: np.ndarray, free: np.ndarray, res: float, cfg: Ro
                 seg_len = c1 - c0 + 1
                 if seg_len < corner_len or _faced(occ, free, r0, r1, start - step, -step, seg_len, face) < 0.6 * seg_len:
                     continue
+            # both jambs reach above door height (furniture seen from both sides does not)
+            if tall is not None and cfg.jamb_min_tall > 0 and min(
+                    _tall_share(occ, tall, r0, r1, start - step, -step, jamb),
+                    _tall_share(occ, tall, r0, r1, c, step, jamb)) < cfg.jamb_min_tall:
+                continue
             g0, g1 = (start, c - 1) if step == 1 else (c + 1, start)
             # free space on both sides of the middle of the gap
             m = max(1, (g1 - g0 + 1) // 5)
@@ -540,6 +574,13 @@ def _lintel_gaps(lintel: np.ndarray, occ: np.ndarray, free: np.ndarray, res: flo
         q0, q1, d0, d1 = g
         m = max(1, (d1 - d0 + 1) // 5)
         mid = slice(d0 + m, d1 - m + 1)
+        # the robot sees the floor under a doorway and right in front of it on both sides; a band
+        # of wall-face spread hugging a wall (behind furniture, or beside it) has neither
+        if f[q0:q1 + 1, d0:d1 + 1].mean() < cfg.lintel_min_free:
+            continue
+        beside = (f[max(0, q0 - 2):q0, mid], f[q1 + 1:min(f.shape[0], q1 + 3), mid])
+        if min(b.mean() if b.size else 0.0 for b in beside) < cfg.passage_free_fraction:
+            continue
         below = f[max(0, q0 - depth):q0, mid]
         above = f[q1 + 1:min(f.shape[0], q1 + 1 + depth), mid]
         if below.size == 0 or above.size == 0:
@@ -578,7 +619,8 @@ class _Structure:
 
 
 def _find_structure(grid: np.ndarray, res: float, cfg: RoomSegConfig, lintel: np.ndarray | None) -> _Structure:
-    """Stage 1: wall lines seen from the free space, doorway gaps in them (and under lintels)."""
+    """Stage 1: wall lines seen from the free space, doorway gaps in them (and under lintels).
+    ``lintel`` (rows, cols) bool: cells with overhead structure (None: the map has none)."""
     occ = grid == OCCUPIED
     free = grid == FREE
     occ = ndimage.binary_closing(occ, structure=np.ones((3, 3))) | occ
@@ -588,14 +630,16 @@ def _find_structure(grid: np.ndarray, res: float, cfg: RoomSegConfig, lintel: np
     inside = ndimage.binary_fill_holes(known)
     # the walls seen from both sides in each direction first: a wall line extended along itself
     # stops after crossing one of those (it does not run on into the next room)
-    perp_h = _wall_pieces(occ, free, inside, res, cfg)[3]
-    perp_v = _wall_pieces(occ.T, free.T, inside.T, res, cfg)[3].T
+    tall = lintel if lintel is not None and lintel.any() else None
+    perp_h = _tall_only(_wall_pieces(occ, free, inside, res, cfg)[3], tall, cfg)
+    perp_v = _tall_only(_wall_pieces(occ.T, free.T, inside.T, res, cfg)[3].T, tall, cfg)
     pieces_h, wall_h, strong_h, _ = _wall_pieces(occ, free, inside, res, cfg, perp_v)
     pieces_v, wall_v, strong_v, _ = _wall_pieces(occ.T, free.T, inside.T, res, cfg, perp_h.T)
     walls = wall_h | wall_v.T
     strong = strong_h | strong_v.T
-    gaps = [Gap("h", *g) for g in _doorway_gaps(pieces_h, occ, free, res, cfg)]
-    gaps += [Gap("v", *g) for g in _doorway_gaps(pieces_v, occ.T, free.T, res, cfg)]
+    gaps = [Gap("h", *g) for g in _doorway_gaps(pieces_h, occ, free, res, cfg, tall)]
+    gaps += [Gap("v", *g) for g in _doorway_gaps(pieces_v, occ.T, free.T, res, cfg,
+                                                None if tall is None else tall.T)]
     if lintel is not None and cfg.lintels:
         gaps += [Gap(*g) for g in _lintel_gaps(lintel, occ, free, res, cfg, gaps)]
     # a doorway's jambs are walls: continue both along the line through what is not free space
@@ -609,6 +653,20 @@ def _find_structure(grid: np.ndarray, res: float, cfg: RoomSegConfig, lintel: np
             for c, step in ((c1 + 1, 1), (c0 - 1, -1)):
                 _extend_line(w, o, f, ins, perp, r0, r1, c, step)
     return _Structure(occ, free, inside, walls, strong, gaps)
+
+
+def _tall_only(pieces: np.ndarray, tall: np.ndarray | None, cfg: RoomSegConfig) -> np.ndarray:
+    """The connected pieces of ``pieces`` (rows, cols) bool with overhead structure along at least
+    ``jamb_min_tall`` of their cells (walls, not furniture faces); all of them without ``tall``."""
+    if tall is None or cfg.jamb_min_tall <= 0:
+        return pieces
+    labels, n = ndimage.label(pieces, structure=np.ones((3, 3)))
+    if n == 0:
+        return pieces
+    near = ndimage.binary_dilation(tall, structure=np.ones((5, 5)))
+    share = ndimage.mean(near, labels, index=np.arange(1, n + 1))
+    keep = np.concatenate([[False], np.asarray(share) >= cfg.jamb_min_tall])
+    return keep[labels]
 
 
 def _gap_bridges(gaps: list, shape) -> np.ndarray:
