@@ -310,3 +310,28 @@ def test_a_doorway_needs_jambs_that_reach_above_door_height(height, n_regions):
     assert len(build_topology(occ, config=no_cue).region_ids) == 2
     occ.overhead[:] = 0
     assert len(build_topology(occ).region_ids) == 2
+
+
+def closet_in_a_corner_scene() -> Scene:
+    """Room [0, 8] x [0, 3] with a closet [4, 6] x [0, 1.4] standing in it against the south wall
+    (a 0.7 m door in its north wall): the 1.6 m between the closet's north-west corner and the
+    north wall is open floor of the room, not a doorway."""
+    outer = [(0, 0), (8, 0), (8, 3), (0, 3)]
+    walls = [Wall(f"w{i}", outer[i], outer[(i + 1) % 4]) for i in range(4)]
+    walls += [Wall("cw", (4, 0), (4, 1.4)), Wall("cn", (4, 1.4), (6, 1.4), holes=[(1.1, 1.8, 0.0, 2.1)]),
+              Wall("ce", (6, 1.4), (6, 0))]
+    rooms = [Room("a", "kitchen", [(0, 0), (4, 0), (4, 1.4), (6, 1.4), (6, 0), (8, 0), (8, 3), (0, 3)]),
+             Room("c", "closet", [(4, 0), (6, 0), (6, 1.4), (4, 1.4)])]
+    return Scene("corner_closet", rooms, walls, [Door("d", np.array([5.45, 1.4]), 0.7, 0.0, ("a", "c"), "cn")], [])
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_the_side_of_a_closet_standing_in_a_corner_is_no_doorway(seed):
+    """A gap from a corner (the closet's wall turning) to a crossing wall is no door: a doorway
+    found from jambs starts at a free wall end."""
+    scene = closet_in_a_corner_scene()
+    occ = scan_occupancy(scene, n_poses=60, seed=seed)
+    topo = build_topology(occ)
+    sc = score_house(topo, scene, occ.shape, occ.origin, occ.resolution)
+    assert len(topo.region_ids) == 2 and sc["merged_n_matched_rooms"] == 2
+    assert sc["n_pred_doors"] == 1 and sc["n_matched_doors"] == 1

@@ -23,7 +23,8 @@ small room, so no clearance threshold can tell them from the room)::
     3. doorways      from each end of a two-sided wall, walk along its line: observed-free cells
                      followed by an occupied cell (the other jamb) after door_min_width..door_max_width
                      make a doorway when both jambs are walls seen from both sides right at the gap
-                     (not furniture; not a perpendicular wall, which is how a corridor crossing looks),
+                     (not furniture; not a perpendicular wall, which is how a corridor crossing looks;
+                     a doorway may end at a crossing wall only from a free wall end, not a corner),
                      both jambs reach above door height (overhead hits along them: a shower panel,
                      a shelf or gym equipment seen from both sides does not) and the space on both
                      sides of the gap is observed free; the jambs' lines are continued as walls
@@ -405,6 +406,21 @@ def _tall_share(occ, tall, r0, r1, c, step, length) -> float:
     return n_tall / n if n else 0.0
 
 
+def _corner_end(occ, r0, r1, c, step, length: int) -> bool:
+    """Whether an occupied run leaves the band ``r0..r1`` at column ``c`` (or the next two
+    columns along ``step``) for ``length`` cells on one side at least (the wall turns a corner)."""
+    rows, cols = occ.shape
+    for k in range(3):
+        cc = c + k * step
+        if not (0 <= cc < cols):
+            break
+        up = occ[r1 + 1:min(rows, r1 + 1 + length), cc]
+        down = occ[max(0, r0 - length):r0, cc]
+        if (len(up) == length and up.all()) or (len(down) == length and down.all()):
+            return True
+    return False
+
+
 def _doorway_gaps(pieces, occ: np.ndarray, free: np.ndarray, res: float, cfg: RoomSegConfig,
                   tall: np.ndarray | None = None):
     """Gaps along horizontal wall lines: list of (r0, r1, c0, c1) inclusive boxes of the gap.
@@ -454,6 +470,11 @@ def _doorway_gaps(pieces, occ: np.ndarray, free: np.ndarray, res: float, cfg: Ro
                     continue
                 seg_len = c1 - c0 + 1
                 if seg_len < corner_len or _faced(occ, free, r0, r1, start - step, -step, seg_len, face) < 0.6 * seg_len:
+                    continue
+                # ... and only from a free wall end: a gap from a corner (this wall turning) to a
+                # crossing wall is the side of a box standing in a room (a closet in a kitchen's
+                # corner), or a door filling a whole wall, which only its lintel tells
+                if _corner_end(occ, r0, r1, start - step, -step, max(2, cross // 2)):
                     continue
             # both jambs reach above door height (furniture seen from both sides does not)
             if tall is not None and cfg.jamb_min_tall > 0 and min(
