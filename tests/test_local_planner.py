@@ -7,6 +7,7 @@ import pytest
 import torch
 from conftest import box_room_scene
 
+from lognav.embodiment import EMBODIMENT
 from lognav.planning.classical import ClassicalPlanner
 from lognav.planning.local_planner import (
     LocalPlanner,
@@ -108,6 +109,11 @@ def test_astar_goes_round_a_box_it_sees():
     plan = planner.plan(cam.render(camera_pose(1.0, 2.0, 0.0)).depth, [4.0, 0.0])
     world = robot_to_world(plan.path, (1.0, 2.0), 0.0)
     assert np.linalg.norm(plan.path[-1] - [4.0, 0.0]) < 0.25
-    # it steps aside of the face it sees (the box's back is occluded, unknown to one frame)
+    # it steps aside of the face it sees (the box's back is occluded, unknown to one frame) and keeps
+    # the robot's radius from the box's whole footprint, back corners included (with the old 0.02 m
+    # margin over the radius the path passed 0.06 m from a back corner)
     at_face = np.abs(world[:, 0] - 2.7) < 0.18
     assert at_face.any() and np.all(np.abs(world[at_face, 1] - 2.0) > 0.5 + 0.15)
+    outside_x = np.maximum(np.maximum(2.7 - world[:, 0], world[:, 0] - 3.3), 0.0)
+    outside_y = np.maximum(np.maximum(1.5 - world[:, 1], world[:, 1] - 2.5), 0.0)
+    assert np.hypot(outside_x, outside_y).min() > EMBODIMENT.radius

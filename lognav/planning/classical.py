@@ -1,9 +1,9 @@
 """Classical local planner: A* (scikit-image's minimum-cost-path search) on a local occupancy grid
 built from the same depth frame the learned planner reads.
 
-The baseline of ``lognav bench planner`` and the executor's fallback when the learned planner's
-path looks unsafe. The grid is the robot's own occupancy mapping (:class:`OccupancyMap`) of one
-frame in the robot frame; cells within the robot radius of an observed obstacle are forbidden,
+The baseline of ``lognav bench planner`` (the executor's own fallback plans on its live map of
+every frame so far, :meth:`lognav.planning.executor.Executor._grid_path`). The grid is the robot's own occupancy mapping (:class:`OccupancyMap`) of one
+frame in the robot frame; cells within ``clearance`` of an observed obstacle are forbidden,
 observed free cells cost 1 and unobserved ones ``unknown_cost`` (the robot may cross what it has
 not seen, e.g. the floor under its own camera, but prefers what it has).
 
@@ -32,10 +32,14 @@ class ClassicalPlannerConfig:
 
     resolution: float = 0.05
     """Cell size of the local grid [m]."""
-    clearance: float = EMBODIMENT.radius + 0.02
-    """Forbidden distance from observed obstacles [m]."""
-    unknown_cost: float = 3.0
-    """Cost per metre of unobserved cells relative to observed free ones."""
+    clearance: float = EMBODIMENT.radius + 0.12
+    """Forbidden distance from observed obstacles [m]. The margin over the robot radius covers an
+    obstacle's extent beyond the face the frame shows and the two 5 cm rasterisations (the frame's
+    and the world's): with 0.02 m a third of the paths on TUNE houses 9006-9013 touched furniture the
+    frame had seen (whole paths collision-free 0.65; 0.83 with this margin and ``unknown_cost``)."""
+    unknown_cost: float = 10.0
+    """Cost per metre of unobserved cells relative to observed free ones (3.0 before: 0.825 against
+    0.835 collision-free on the same TUNE problems)."""
     max_goal_distance: float = 4.0
     """A farther goal is pulled in along its direction [m]."""
     spacing: float = 0.1
