@@ -89,6 +89,28 @@ def test_imperative_loss_prefers_a_path_round_the_obstacle():
     assert l_around < l_straight
 
 
+def test_clearance_term_charges_the_worst_brush_with_an_obstacle():
+    cfg = LocalTrainConfig()
+    # signed distance of a wall along y = 1 (the robot's left): d = 1 - y
+    x0, x1, y0, y1 = cfg.patch_extent
+    ys = np.arange(y0 + cfg.patch_resolution / 2, y1, cfg.patch_resolution)
+    xs = np.arange(x0 + cfg.patch_resolution / 2, x1, cfg.patch_resolution)
+    sd = torch.tensor(np.tile((1.0 - ys)[:, None], (1, len(xs))), dtype=torch.float32)[None]
+    goal = torch.tensor([[3.0, 0.0]])
+    fear = torch.zeros(1)
+    far = torch.tensor([[[0.6, 0.0], [1.2, 0.0], [1.8, 0.0], [2.4, 0.0], [3.0, 0.0]]])
+    # the same path, but one keypoint swings to 0.1 m from the wall: the mean cost barely moves
+    brush = torch.tensor([[[0.6, 0.0], [1.2, 0.0], [1.8, 0.9], [2.4, 0.0], [3.0, 0.0]]])
+    _, t_far = imperative_loss(far, fear, goal, sd, cfg)
+    _, t_brush = imperative_loss(brush, fear, goal, sd, cfg)
+    assert t_far["clearance"] == 0.0  # 1 m from the wall, farther than safe_distance
+    assert t_brush["clearance"] == pytest.approx((cfg.safe_distance - 0.1) / cfg.safe_distance, abs=0.02)
+    off = replace(cfg, clearance_weight=0.0)
+    gap_with = imperative_loss(brush, fear, goal, sd, cfg)[0] - imperative_loss(far, fear, goal, sd, cfg)[0]
+    gap_without = imperative_loss(brush, fear, goal, sd, off)[0] - imperative_loss(far, fear, goal, sd, off)[0]
+    assert gap_with - gap_without == pytest.approx(cfg.clearance_weight * t_brush["clearance"], rel=1e-4)
+
+
 def test_training_is_seeded_and_reproduces_the_weights():
     cfg = replace(LocalTrainConfig(), train_houses=1, tune_houses=1, samples_per_house=12, survey_places=4, epochs=2,
                   batch_size=8)

@@ -22,6 +22,12 @@ Loss per sample (path = the polyline origin -> keypoints, sampled densely, :func
 
     obstacle_weight * mean(cost(path)) + motion_weight * (length(path) / |goal| - 1)
       + goal_weight * log(|goal - last keypoint| + 1) + fear_weight * BCE(fear, collides)
+      + clearance_weight * max(relu(safe_distance - sd(path))) / safe_distance
+
+The last term is not iPlanner's: a mean along the path barely notices a path that brushes a corner
+for a few centimetres, and with the mean cost alone 39 % of the paths on the TUNE houses came within
+the robot radius of something (on the cost map); the path's worst shortfall from ``safe_distance``
+is what a collision depends on.
 
 ``collides`` = some path sample lies closer than the robot radius to an obstacle (on the cost
 map), the fear head's target. AdamW; the epoch kept is the one with the best validation loss on
@@ -73,8 +79,9 @@ class LocalTrainConfig:
     """Houses drawn from the start of TRAIN_HOUSE_SEEDS."""
     tune_houses: int = 6
     """Validation houses drawn from the start of TUNE_HOUSE_SEEDS."""
-    samples_per_house: int = 160
-    """Training samples per house."""
+    samples_per_house: int = 400
+    """Training samples per house (160 before: 0.78 against 0.805 whole paths collision-free on TUNE
+    houses 9006-9013, ``lognav bench planner``'s problems)."""
     survey_places: int = 45
     """Places per house where the survey takes depth frames (8 headings each)."""
     survey_resolution: tuple = (120, 160)
@@ -109,6 +116,14 @@ class LocalTrainConfig:
     """Weight of log(|goal - last keypoint| + 1)."""
     fear_weight: float = 0.5
     """Weight of the fear head's binary cross-entropy."""
+    clearance_weight: float = 8.0
+    """Weight of the path's largest shortfall from ``safe_distance`` (0: iPlanner's loss). On TUNE
+    houses 9006-9013 whole paths collision-free 0.61 at 0, 0.77 at 4, 0.78 at 8, 0.77 at 16 with
+    ``safe_distance`` 0.35; a squared shortfall averaged along the path instead of its maximum did
+    not help (collision share on the cost map 0.40)."""
+    safe_distance: float = EMBODIMENT.radius + 0.12
+    """Distance the path should keep from anything not observed free [m]: the robot radius plus
+    the margin of the A* baseline's clearance."""
     seed: int = 0
     """Seed of the data (poses, goals, survey) and of the initialisation and batch order."""
 
@@ -219,10 +234,12 @@ def imperative_loss(keypoints, fear_logit, goal, sd, config: LocalTrainConfig) -
     goal_term = torch.log((goal - keypoints[:, -1]).norm(dim=1) + 1)
     collides = (d.min(1).values < EMBODIMENT.radius).float().detach()
     fear = torch.nn.functional.binary_cross_entropy_with_logits(fear_logit, collides, reduction="none")
+    shortfall = (torch.relu(config.safe_distance - d) / config.safe_distance).amax(1)
     total = (config.obstacle_weight * obstacle + config.motion_weight * motion + config.goal_weight * goal_term
-             + config.fear_weight * fear)
+             + config.fear_weight * fear + config.clearance_weight * shortfall)
     terms = {"obstacle": obstacle.mean().item(), "motion": motion.mean().item(), "goal": goal_term.mean().item(),
-             "fear": fear.mean().item(), "collision_share": collides.mean().item()}
+             "fear": fear.mean().item(), "clearance": shortfall.mean().item(),
+             "collision_share": collides.mean().item()}
     return total.mean(), terms
 
 
