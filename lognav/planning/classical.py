@@ -2,8 +2,8 @@
 built from the same depth frame the learned planner reads.
 
 The baseline of ``lognav bench planner`` (the executor's own fallback plans on its live map of
-every frame so far, :meth:`lognav.planning.executor.Executor._grid_path`). The grid is the robot's own occupancy mapping (:class:`OccupancyMap`) of one
-frame in the robot frame; cells within ``clearance`` of an observed obstacle are forbidden,
+every frame so far, :meth:`lognav.planning.executor.Executor._grid_path`). The grid is the
+robot's own occupancy mapping (:class:`OccupancyMap`) of one frame in the robot frame; cells within ``clearance`` of an observed obstacle are forbidden,
 observed free cells cost 1 and unobserved ones ``unknown_cost`` (the robot may cross what it has
 not seen, e.g. the floor under its own camera, but prefers what it has).
 
@@ -26,17 +26,23 @@ from .grid import smooth_path
 from .local_planner import LocalPlan, clamp_goal, densify
 
 
+SAFETY_MARGIN = 0.12
+"""Distance a local path keeps from what the frame shows, beyond the robot radius [m]; the A*
+clearance and the learned planner's training loss both use it. It covers an obstacle's extent
+beyond the face one frame shows and the two 5 cm rasterisations (the frame's and the world's):
+with 0.02 m, a third of the A* paths on TUNE houses 9006-9013 collided (whole paths collision-free
+0.65; 0.83 with this margin and ``unknown_cost`` 10), on TUNE houses 9000-9003 35 of 65 collisions
+with furniture the frame had seen."""
+
+
 @dataclass(frozen=True)
 class ClassicalPlannerConfig:
     """A* on one depth frame."""
 
     resolution: float = 0.05
     """Cell size of the local grid [m]."""
-    clearance: float = EMBODIMENT.radius + 0.12
-    """Forbidden distance from observed obstacles [m]. The margin over the robot radius covers an
-    obstacle's extent beyond the face the frame shows and the two 5 cm rasterisations (the frame's
-    and the world's): with 0.02 m a third of the paths on TUNE houses 9006-9013 touched furniture the
-    frame had seen (whole paths collision-free 0.65; 0.83 with this margin and ``unknown_cost``)."""
+    clearance: float = EMBODIMENT.radius + SAFETY_MARGIN
+    """Forbidden distance from observed obstacles [m] (see :data:`SAFETY_MARGIN`)."""
     unknown_cost: float = 10.0
     """Cost per metre of unobserved cells relative to observed free ones (3.0 before: 0.825 against
     0.835 collision-free on the same TUNE problems)."""

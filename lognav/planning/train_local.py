@@ -57,6 +57,7 @@ from ..scenes.navigability import NavGrid
 from ..scenes.procedural import generate_house
 from ..seeds import TRAIN_HOUSE_SEEDS, TUNE_HOUSE_SEEDS
 from ..sim.camera import Camera, CameraConfig, camera_pose
+from .classical import SAFETY_MARGIN
 from .local_planner import (
     WEIGHTS_PATH,
     LocalPlanner,
@@ -118,10 +119,10 @@ class LocalTrainConfig:
     """Weight of the fear head's binary cross-entropy."""
     clearance_weight: float = 8.0
     """Weight of the path's largest shortfall from ``safe_distance`` (0: iPlanner's loss). On TUNE
-    houses 9006-9013 whole paths collision-free 0.61 at 0, 0.77 at 4, 0.78 at 8, 0.77 at 16 with
-    ``safe_distance`` 0.35; a squared shortfall averaged along the path instead of its maximum did
+    houses 9006-9013 whole paths collision-free 0.61 at 0, 0.77 at 4 (``safe_distance`` 0.25), 0.78
+    at 8, 0.77 at 16 (``safe_distance`` 0.35); a squared shortfall averaged along the path instead of its maximum did
     not help (collision share on the cost map 0.40)."""
-    safe_distance: float = EMBODIMENT.radius + 0.12
+    safe_distance: float = EMBODIMENT.radius + SAFETY_MARGIN
     """Distance the path should keep from anything not observed free [m]: the robot radius plus
     the margin of the A* baseline's clearance."""
     seed: int = 0
