@@ -32,7 +32,7 @@ from .errors import LognavError
 def _bench(args) -> int:
     from .bench import BENCHMARKS
 
-    name = "query_tune" if args.name == "query" and args.split == "tune" else args.name
+    name = f"{args.name}_tune" if args.name in ("query", "topology") and args.split == "tune" else args.name
     if name not in BENCHMARKS:
         print(f"unknown benchmark {args.name!r}; available: {', '.join(BENCHMARKS)}", file=sys.stderr)
         return 2
@@ -43,8 +43,8 @@ def _bench(args) -> int:
             print("--frames applies to the render benchmark only", file=sys.stderr)
             return 2
         overrides["n_frames"] = args.frames
-    if args.split and spec.module != "lognav.bench.query":
-        print("--split applies to the query benchmark only", file=sys.stderr)
+    if args.split and spec.module not in ("lognav.bench.query", "lognav.bench.topology"):
+        print("--split applies to the query and topology benchmarks only", file=sys.stderr)
         return 2
     if args.houses:
         if spec.module != "lognav.bench.query":
@@ -240,7 +240,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--frames", type=int, default=None, help="frames per measurement (render)")
     p.add_argument("--houses", type=int, default=None, help="use the first N houses of the split (query)")
     p.add_argument("--split", choices=["eval", "tune"], default=None,
-                   help="query: evaluation houses (query.json) or tuning houses, which choose the not-found threshold (query_tune.json)")
+                   help="query: evaluation houses (query.json) or tuning houses, which choose the not-found threshold "
+                        "(query_tune.json); topology: evaluation houses (topology.json) or the houses its rules were "
+                        "tuned on (topology_tune.json)")
     p.set_defaults(func=_bench)
 
     scene = sub.add_parser("scene", help="make or import scenes").add_subparsers(dest="scene_command", required=True)

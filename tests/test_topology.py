@@ -268,6 +268,14 @@ def test_benchmark_runs_and_writes_its_figures(tmp_path):
     assert 0.0 <= figures["room_type_accuracy_oracle_objects"] <= 1.0
     assert "room_type_accuracy_no_objects" in figures and written["houses"][0]["house"].startswith("procedural_")
     assert figures["procedural_regions_outside"] == 0 and written["houses"][0]["n_pred_outside"] == 0
+    assert "procedural_small_room_recall" not in written  # no rooms under 2 m^2: absent, not NaN
+    # the tuning split writes its own file and refuses evaluation seeds
+    run(out_dir=tmp_path, seeds=[TUNE_HOUSE_SEEDS[0]], home_seeds=(), source="scan", n_poses=20, width=160,
+        height=120, progress=False, split="tune")
+    tuned = json.loads((tmp_path / "topology_tune.json").read_text())
+    assert tuned["provenance"]["config"]["split"] == "tune" and tuned["provenance"]["config"]["n_procthor"] == 0
+    with pytest.raises(ValueError, match="tuning seeds only"):
+        run(out_dir=tmp_path, seeds=[10000], home_seeds=(), source="scan", split="tune")
 
 
 def test_region_typing_accuracy_counts_each_type_of_a_merged_room():

@@ -93,6 +93,17 @@ BENCHMARKS: dict[str, BenchmarkSpec] = {spec.name: spec for spec in (
                   Figure("homes_small_room_recall", 0.06),
                   Figure("room_type_accuracy", 0.03), Figure("extract_time_mean_s", timing=True))),
     BenchmarkSpec(
+        "topology_tune", "lognav.bench.topology",
+        "the same on the tuning houses the segmentation rules were tuned on (topology_tune.json)",
+        output="topology_tune.json", params={"split": "tune"},
+        quick={"seeds": (9000,), "home_seeds": (), "width": 160, "height": 120},
+        # 10 row houses (~60 rooms), 20 homes (~150 rooms, ~150 doors)
+        headline=(Figure("procedural_room_precision", 0.03), Figure("procedural_room_recall", 0.03),
+                  Figure("procedural_door_precision", 0.03), Figure("procedural_door_recall", 0.03),
+                  Figure("homes_room_precision", 0.02), Figure("homes_room_recall", 0.02),
+                  Figure("homes_door_precision", 0.02), Figure("homes_door_recall", 0.02),
+                  Figure("homes_regions_outside", 0))),
+    BenchmarkSpec(
         "encoders", "lognav.bench.encoders",
         "zero-shot crop accuracy and image-goal instance retrieval of the image tower",
         quick={"n_houses": 1, "n_homes": 1, "latency_repeats": 2,

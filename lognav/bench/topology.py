@@ -57,10 +57,14 @@ from ..pipeline import record_scene
 from ..provenance import provenance, write_json
 from ..scenes.model import Scene
 from ..scenes.navigability import NavGrid
-from ..seeds import DEFAULT_EVAL_HOUSES, EVAL_HOUSE_SEEDS
+from ..seeds import DEFAULT_EVAL_HOUSES, EVAL_HOUSE_SEEDS, TUNE_HOUSE_SEEDS
 from ..sim.camera import Camera, CameraConfig, camera_pose
 from .suites import house_suites
 
+TUNE_ROW_HOUSES = (*range(9000, 9006), *range(9020, 9024))
+"""Procedural (row) houses of ``split="tune"``: tuning seeds."""
+TUNE_HOMES = tuple(range(9000, 9020))
+"""Realistic homes of ``split="tune"``: the twenty tuning seeds the segmentation rules were tuned on."""
 HOME_HOUSES = tuple(EVAL_HOUSE_SEEDS[:20])
 """The homes suite of the topology benchmark: twenty evaluation seeds (ten hold only ~5 rooms under
 2 m^2, too few for their recall to mean much; navigation, far dearer per house, keeps to ten)."""
@@ -325,23 +329,30 @@ def _houses(seeds, n_procthor: int, home_seeds=()) -> list:
     return [(h.suite, h.name, h.load) for h in house_suites(seeds, n_procthor, home_seeds)]
 
 
-def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: int = 10, home_seeds=HOME_HOUSES,
+def run(out_dir="paper_results/bench", seeds=None, n_procthor: int | None = None, home_seeds=None,
         source: str = "record",
         seed: int = 0, n_poses: int = 150, width: int = 320, height: int = 240, graphs_dir=None,
-        progress: bool = True, cache_dir=None) -> dict:
-    """Extract the topometric graph of every benchmark house and score it; write ``topology.json``.
+        progress: bool = True, cache_dir=None, split: str = "eval") -> dict:
+    """Extract the topometric graph of every benchmark house and score it; write ``topology.json``
+    (``topology_tune.json`` for ``split="tune"``).
 
     Parameters
     ----------
     out_dir : path
         Folder of ``topology.json``.
     seeds : sequence of int
-        Procedural houses (default: the ten default evaluation houses).
+        Procedural houses (default: the split's, :data:`~lognav.seeds.DEFAULT_EVAL_HOUSES` or
+        :data:`TUNE_ROW_HOUSES`).
     n_procthor : int
-        How many shipped ProcTHOR houses (default all ten).
+        How many shipped ProcTHOR houses (default all ten for ``eval``; none for ``tune``: there is
+        no ProcTHOR tuning set).
     home_seeds : sequence of int
         Realistic homes (:func:`lognav.scenes.homes.generate_home`; default :data:`HOME_HOUSES`,
-        twenty evaluation seeds), the ``homes`` set.
+        twenty evaluation seeds, or :data:`TUNE_HOMES`), the ``homes`` set.
+    split : {"eval", "tune"}
+        ``tune``: the houses the segmentation rules were tuned on, every seed from
+        :data:`~lognav.seeds.TUNE_HOUSE_SEEDS` (the figures a rule change is judged by before the
+        evaluation houses are run).
     source : {"record", "explore", "scan"}
         Where the observed occupancy (and the object observations) come from; see :func:`observe`.
         Only ``record`` types rooms with the image tower.
@@ -369,6 +380,15 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
     t_start = time.perf_counter()
     if source not in ("record", "explore", "scan"):
         raise ValueError(f"source must be 'record', 'explore' or 'scan', got {source!r}")
+    if split not in ("eval", "tune"):
+        raise ValueError(f"split must be 'eval' or 'tune', got {split!r}")
+    tune = split == "tune"
+    seeds = tuple(seeds if seeds is not None else (TUNE_ROW_HOUSES if tune else DEFAULT_EVAL_HOUSES))
+    home_seeds = tuple(home_seeds if home_seeds is not None else (TUNE_HOMES if tune else HOME_HOUSES))
+    n_procthor = (0 if tune else 10) if n_procthor is None else n_procthor
+    if tune and (n_procthor or not all(s in TUNE_HOUSE_SEEDS for s in (*seeds, *home_seeds))):
+        raise ValueError(f"split='tune' takes tuning seeds only ({TUNE_HOUSE_SEEDS}) and no ProcTHOR houses, "
+                         f"got seeds {seeds}, home_seeds {home_seeds}, n_procthor {n_procthor}")
     encoder = load_encoder() if source == "record" else None
     rows, timings = [], []
     for set_name, name, load in tqdm(_houses(seeds, n_procthor, home_seeds), desc="topology", disable=not progress):
@@ -419,8 +439,8 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
             figures[f"{set_name}_regions_outside"] = sum(r["n_pred_outside"] for r in sel)
             n_small = sum(r["small_n_gt_rooms"] for r in sel)
             figures[f"{set_name}_small_rooms"] = n_small
-            figures[f"{set_name}_small_room_recall"] = (sum(r["small_n_matched_rooms"] for r in sel) / n_small
-                                                        if n_small else float("nan"))
+            if n_small:  # a suite without rooms that small has no such recall (absent, not NaN)
+                figures[f"{set_name}_small_room_recall"] = sum(r["small_n_matched_rooms"] for r in sel) / n_small
             by_region[set_name] = type_accuracy_by_region([p for r in sel for p in r["type_pairs"]])
         matched = sum(r["merged_n_matched_rooms"] for r in sel)
         for typing in typings:
@@ -466,8 +486,8 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
         "outside": "*_regions_outside: predicted regions with less than half of their cells inside the house's "
                    "rooms (free space seen through an exterior door or a window made a room); 0 is right.",
         "small rooms": f"merged ground-truth rooms under {SMALL_ROOM_AREA:g} m^2 (closets, pantries, toilets): "
-                       "their recall, *_small_room_recall, out of *_small_rooms.",
-        "homes": "the realistic homes (lognav.scenes.homes, seeds of the evaluation range): closets, en-suites, "
+                       "their recall, *_small_room_recall, out of *_small_rooms (absent where a suite has none).",
+        "homes": "the realistic homes (lognav.scenes.homes, seeds of the split: evaluation or tuning): closets, en-suites, "
                  "open plan, L-shaped and rotated rooms; their room types are MP3D's region types, of which the "
                  "graph's typing knows only the seven of lognav.categories.ROOM_TYPES (the others cannot be "
                  "typed right: see room_type_accuracy_by_region).",
@@ -477,14 +497,14 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
     }
     payload["houses"] = rows
     payload["provenance"] = provenance(
-        config={"source": source, "n_poses": n_poses, "width": width, "height": height, "n_procthor": n_procthor,
+        config={"split": split, "source": source, "n_poses": n_poses, "width": width, "height": height, "n_procthor": n_procthor,
                 "room_iou": ROOM_IOU, "door_distance_m": DOOR_DISTANCE},
         seeds={"procedural_houses": [int(s) for s in seeds], "homes": [int(s) for s in home_seeds],
                "observe_seed": seed},
         durations={"total": round(time.perf_counter() - t_start, 2),
                    "extract_mean": round(figures["extract_time_mean_s"], 3)},
     )
-    write_json(Path(out_dir) / "topology.json", payload)
+    write_json(Path(out_dir) / ("topology_tune.json" if tune else "topology.json"), payload)
     return figures
 
 

@@ -360,20 +360,21 @@ def _wall_pieces(occ: np.ndarray, free: np.ndarray, inside: np.ndarray, res: flo
     return pieces, wall, strong, core_mask
 
 
+def _run_columns(occ, r0, r1, c, step, length):
+    """Columns of the occupied run crossing the band ``r0..r1``, from column ``c`` walking ``step``
+    (at most ``length``)."""
+    for _ in range(length):
+        if not (0 <= c < occ.shape[1]) or not occ[r0:r1 + 1, c].any():
+            return
+        yield c
+        c += step
+
+
 def _faced(occ, free, r0, r1, c, step, length, face) -> int:
     """Columns of the occupied run starting at column ``c`` (walking ``step``) with free cells
     within ``face`` cells on both sides of the band ``r0..r1``."""
-    rows, cols = occ.shape
-    band = slice(r0, r1 + 1)
-    n = 0
-    for _ in range(length):
-        if not (0 <= c < cols) or not occ[band, c].any():
-            break
-        below = free[max(0, r0 - face):r0, c].any()
-        above = free[r1 + 1:min(rows, r1 + 1 + face), c].any()
-        n += int(below and above)
-        c += step
-    return n
+    below, above = slice(max(0, r0 - face), r0), slice(r1 + 1, min(occ.shape[0], r1 + 1 + face))
+    return sum(int(free[below, cc].any() and free[above, cc].any()) for cc in _run_columns(occ, r0, r1, c, step, length))
 
 
 def _crossing_wall(occ, r0, r1, c, step, length: int) -> bool:
@@ -396,14 +397,8 @@ def _tall_share(occ, tall, r0, r1, c, step, length) -> float:
     """Share of the columns of the occupied run starting at column ``c`` (walking ``step``, at
     most ``length``) with overhead structure beside or over the band ``r0..r1``."""
     band = slice(max(0, r0 - 2), r1 + 3)
-    n = n_tall = 0
-    for _ in range(length):
-        if not (0 <= c < occ.shape[1]) or not occ[r0:r1 + 1, c].any():
-            break
-        n += 1
-        n_tall += bool(tall[band, c].any())
-        c += step
-    return n_tall / n if n else 0.0
+    flags = [bool(tall[band, cc].any()) for cc in _run_columns(occ, r0, r1, c, step, length)]
+    return sum(flags) / len(flags) if flags else 0.0
 
 
 def _corner_end(occ, r0, r1, c, step, length: int) -> bool:
@@ -652,8 +647,8 @@ def _find_structure(grid: np.ndarray, res: float, cfg: RoomSegConfig, lintel: np
     # the walls seen from both sides in each direction first: a wall line extended along itself
     # stops after crossing one of those (it does not run on into the next room)
     tall = lintel if lintel is not None and lintel.any() else None
-    perp_h = _tall_only(_wall_pieces(occ, free, inside, res, cfg)[3], tall, cfg)
-    perp_v = _tall_only(_wall_pieces(occ.T, free.T, inside.T, res, cfg)[3].T, tall, cfg)
+    perp_h = _wall_pieces(occ, free, inside, res, cfg)[3]
+    perp_v = _wall_pieces(occ.T, free.T, inside.T, res, cfg)[3].T
     pieces_h, wall_h, strong_h, _ = _wall_pieces(occ, free, inside, res, cfg, perp_v)
     pieces_v, wall_v, strong_v, _ = _wall_pieces(occ.T, free.T, inside.T, res, cfg, perp_h.T)
     walls = wall_h | wall_v.T
@@ -674,20 +669,6 @@ def _find_structure(grid: np.ndarray, res: float, cfg: RoomSegConfig, lintel: np
             for c, step in ((c1 + 1, 1), (c0 - 1, -1)):
                 _extend_line(w, o, f, ins, perp, r0, r1, c, step)
     return _Structure(occ, free, inside, walls, strong, gaps)
-
-
-def _tall_only(pieces: np.ndarray, tall: np.ndarray | None, cfg: RoomSegConfig) -> np.ndarray:
-    """The connected pieces of ``pieces`` (rows, cols) bool with overhead structure along at least
-    ``jamb_min_tall`` of their cells (walls, not furniture faces); all of them without ``tall``."""
-    if tall is None or cfg.jamb_min_tall <= 0:
-        return pieces
-    labels, n = ndimage.label(pieces, structure=np.ones((3, 3)))
-    if n == 0:
-        return pieces
-    near = ndimage.binary_dilation(tall, structure=np.ones((5, 5)))
-    share = ndimage.mean(near, labels, index=np.arange(1, n + 1))
-    keep = np.concatenate([[False], np.asarray(share) >= cfg.jamb_min_tall])
-    return keep[labels]
 
 
 def _gap_bridges(gaps: list, shape) -> np.ndarray:
