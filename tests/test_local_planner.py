@@ -139,3 +139,31 @@ def test_astar_goes_round_a_box_it_sees():
     outside_x = np.maximum(np.maximum(2.7 - world[:, 0], world[:, 0] - 3.3), 0.0)
     outside_y = np.maximum(np.maximum(1.5 - world[:, 1], world[:, 1] - 2.5), 0.0)
     assert np.hypot(outside_x, outside_y).min() > EMBODIMENT.radius
+
+
+def test_advance_cuts_the_polyline_at_the_distance():
+    from lognav.bench.planner import advance
+
+    path = np.array([[1.0, 0.0], [1.0, 1.0]])
+    assert np.allclose(advance(path, (0.0, 0.0), 0.5), [[0.5, 0.0]])
+    assert np.allclose(advance(path, (0.0, 0.0), 1.5), [[1.0, 0.0], [1.0, 0.5]])
+    assert np.allclose(advance(path, (0.0, 0.0), 9.0), path)  # a shorter path ends where it ends
+    assert advance(np.zeros((0, 2)), (0.0, 0.0), 1.0).shape == (0, 2)
+
+
+def test_closed_loop_drives_round_a_box_on_live_depth():
+    from lognav.bench.planner import drive_closed_loop
+    from lognav.scenes.model import SceneObject
+    from lognav.scenes.navigability import NavGrid
+
+    box = SceneObject(1, "cabinet", "r", np.array([3.0, 2.0, 0.0]), 0.0, np.array([0.6, 1.0, 0.9]))
+    scene = box_room_scene(width=6.0, depth=4.0, objects=[box])
+    planner = LocalPlanner.load()
+    cam = Camera(scene, CameraConfig(width=planner.config.depth_width, height=planner.config.depth_height))
+    grid = NavGrid(scene)
+    out = drive_closed_loop(planner, cam, grid, (1.0, 2.0, 0.0), np.array([5.0, 2.0]))
+    assert out["reached"] and out["collision_free"]
+    assert 4.0 < out["driven_m"] < 6.0 and out["steps"] <= 24  # round the box, not a wander
+    # a goal behind the wall cannot be reached: the loop ends at its step limit or on a collision
+    blocked = drive_closed_loop(planner, cam, grid, (1.0, 2.0, 0.0), np.array([7.0, 2.0]), max_steps=30)
+    assert not blocked["reached"]

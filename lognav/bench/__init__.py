@@ -144,12 +144,14 @@ BENCHMARKS: dict[str, BenchmarkSpec] = {spec.name: spec for spec in (
            Figure("procthor_text_correct_but_not_found_rate", 0.03), Figure("query_text_latency_100k_ms", timing=True))),
     BenchmarkSpec(
         "planner", "lognav.bench.planner",
-        "learned local planner beside A* on the same depth frames: collision-free and reached shares, ms per call",
+        "learned local planner beside A* on the same depth frames, one frame and driven on live depth: collision-free and reached shares, ms per call",
         quick={"seeds": (10000,), "n_per_house": 8},
         # 500 problems: 0.02 is ten problems either way
         headline=(Figure("learned_collision_free", 0.02), Figure("learned_reached", 0.02),
                   Figure("learned_collision_free_accepted", 0.02),
                   Figure("astar_collision_free", 0.02), Figure("astar_reached", 0.02),
+                  Figure("learned_driven_collision_free", 0.02), Figure("learned_driven_reached", 0.02),
+                  Figure("astar_driven_collision_free", 0.02), Figure("astar_driven_reached", 0.02),
                   Figure("learned_ms_per_call", timing=True), Figure("astar_ms_per_call", timing=True))),
     BenchmarkSpec(
         "loop", "lognav.bench.loop",
