@@ -191,6 +191,41 @@ def test_room_type_shape_and_fallback():
     assert predict_room_type([], polygon=[(0, 0), (1.9, 0), (1.9, 0.6), (0, 0.6)])[0] == "closet"
 
 
+def test_room_types_told_by_what_a_room_lacks():
+    small = [(0, 0), (3.0, 0), (3.0, 2.6), (0, 2.6)]  # 7.8 m^2
+    large = [(0, 0), (6.0, 0), (6.0, 4.0), (0, 4.0)]  # 24 m^2
+    # a sink and cabinets without counter or stool: a laundry room when small or with towels ...
+    assert predict_room_type(["sink", "cabinet"], polygon=small)[0] == "laundry room"
+    assert predict_room_type(["cabinet", "shelf", "towel"], polygon=SQUARE)[0] == "laundry room"
+    # ... a kitchen when large or with a counter, a bathroom with a bathtub
+    assert predict_room_type(["sink", "cabinet"], polygon=SQUARE)[0] == "kitchen"
+    assert predict_room_type(["sink", "cabinet", "counter"], polygon=small)[0] == "kitchen"
+    assert predict_room_type(["sink", "cabinet", "bathtub", "towel"], polygon=small)[0] == "bathroom"
+    # gym equipment in a large room without living furniture: a garage; with a couch it is not
+    assert predict_room_type(["gym equipment", "shelf", "shelf"], polygon=large)[0] == "garage"
+    assert predict_room_type(["gym equipment", "couch", "tv"], polygon=large)[0] == "living room"
+    # decor only, in a small room: an entryway (a shelf alone in a closet stays a closet)
+    assert predict_room_type(["potted plant", "picture"], polygon=small)[0] == "entryway"
+    assert predict_room_type(["cabinet"], polygon=small)[0] == "entryway"
+    assert predict_room_type(["potted plant", "bed"], polygon=small)[0] == "bedroom"
+
+
+def test_a_second_living_room_is_a_family_room():
+    from lognav.scenes.model import Wall
+
+    # two rooms side by side, the larger (8 x 4 m) and the smaller (4 x 4 m) both with a couch and a TV
+    walls = [Wall("s", (0, 0), (12, 0)), Wall("e", (12, 0), (12, 4)), Wall("n", (12, 4), (0, 4)),
+             Wall("w", (0, 4), (0, 0)), Wall("mid", (8, 0), (8, 4), holes=[(1.5, 2.5, 0.0, 2.1)])]
+    rooms = [Room("big", "living room", [(0, 0), (8, 0), (8, 4), (0, 4)]),
+             Room("small", "family room", [(8, 0), (12, 0), (12, 4), (8, 4)])]
+    scene = Scene("two living rooms", rooms, walls, [Door("d", (8.0, 2.0), 1.0, np.pi / 2, ("big", "small"), "mid")], [])
+    graph = build_topology(scan_occupancy(scene, n_poses=60, seed=0))
+    assert len(graph.region_ids) == 2
+    graph.assign_room_types([(4.0, 1.0, "couch"), (4.0, 3.0, "tv"), (10.0, 1.0, "couch"), (10.0, 3.0, "tv")])
+    types = {graph.region_of((4.0, 2.0)): "living room", graph.region_of((10.0, 2.0)): "family room"}
+    assert {rid: graph.graph.nodes[rid]["room_type"] for rid in graph.region_ids} == types
+
+
 # -- a procedural house ----------------------------------------------------------------------------------
 def test_small_procedural_house():
     from lognav.scenes.procedural import generate_house

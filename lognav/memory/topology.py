@@ -24,9 +24,12 @@ Room types (:func:`predict_room_type`) come from a documented evidence table ove
 object categories (:data:`CATEGORY_EVIDENCE`), a few co-occurrence rules
 (:data:`COMBINATION_RULES`: table with chairs -> dining room, sink with cabinets and no toilet ->
 kitchen, a table with at most one chair or with a shelf -> office) and the region's shape and size
-(long and narrow -> hallway; under 2 m^2 -> closet; a toilet in up to 3 m^2 -> a separate toilet,
-MP3D's region types beyond the tower's seven, :data:`PREDICTED_ROOM_TYPES`); with no evidence at
-all a size prior decides. Its accuracy is measured by
+(long and narrow -> hallway; under 2 m^2 -> closet; a toilet in up to 3 m^2 -> a separate toilet).
+MP3D's region types beyond the tower's seven (:data:`PREDICTED_ROOM_TYPES`) are told by what a room
+lacks: a sink and cabinets without a counter, stool or bathroom items is a laundry room when small
+or holding towels or clothes; gym equipment in a large room without living furniture a garage;
+decor alone in a small room an entryway; and a second living room is a family room. With no
+evidence at all a size prior decides. Its accuracy is measured by
 ``lognav bench topology``.
 
 JSON: :meth:`TopoGraph.to_json` / :meth:`TopoGraph.from_json` (atomic writes), format
@@ -93,11 +96,33 @@ COMBINATION_RULES = (
     ("long and narrow (short side <= 1.9 m, aspect >= 2.5) -> hallway", "hallway", 4.0),
     ("smaller than 2 m^2, no toilet -> closet (walk-in closet, pantry)", "closet", 6.0),
     ("a toilet in a room up to 3 m^2 -> toilet (a WC; MP3D's 'toilet' region)", "toilet", 6.0),
+    ("sink and cabinet (or either with towels or clothes), no counter/stool, no bathroom items, no "
+     "bed/couch/table, towels or clothes or under 10 m^2 -> laundry room (instead of the kitchen rule)",
+     "laundry room", 7.0),
+    ("gym equipment in 15 m^2 or more, no bed/couch/table/sink/bathroom items -> garage", "garage", 6.0),
+    ("2-10 m^2 holding decor only (plant, picture, seating, cabinet, shelf) -> entryway", "entryway", 3.0),
 )
 """Rules over a region's evidence: (description, room type, score added)."""
 
-PREDICTED_ROOM_TYPES = ROOM_TYPES + ("closet", "toilet")
-"""Region types :func:`predict_room_type` can answer: the image tower's seven and two told by size."""
+PREDICTED_ROOM_TYPES = ROOM_TYPES + ("closet", "toilet", "laundry room", "garage", "entryway", "family room")
+"""Region types :func:`predict_room_type` can answer: the image tower's seven, two told by size,
+three told by what their objects lack (:data:`COMBINATION_RULES`) and the family room, a second
+living room (:meth:`TopoGraph.assign_room_types`)."""
+
+BATH_ITEMS = ("toilet", "bathtub", "shower")
+"""Categories only a bathroom (or WC) holds."""
+KITCHEN_ITEMS = ("counter", "stool")
+"""Categories that make a room with a sink and cabinets a kitchen rather than a laundry room."""
+DECOR_ITEMS = ("potted plant", "picture", "seating", "cabinet", "shelf")
+"""What an entryway holds (a bench, a cabinet, a plant, pictures); nothing else is seen in one."""
+LAUNDRY_MAX_AREA = 10.0
+"""A room with a sink or cabinets, no kitchen and no bathroom items, smaller than this [m^2] is a
+laundry room (kitchens of the TUNE houses are 11.9-14.1 m^2, laundry rooms 7.3-13.6); towels or
+clothes make one at any size."""
+GARAGE_MIN_AREA = 15.0
+"""A region at least this large [m^2] with gym equipment and no furniture of a living space is a garage."""
+ENTRYWAY_MAX_AREA = 10.0
+"""A region under this [m^2] (not a closet) holding decor only (:data:`DECOR_ITEMS`) is an entryway."""
 
 CLOSET_MAX_AREA = 2.0
 """Regions smaller than this [m^2] without a toilet are closets (MP3D's 'closet': walk-in and
@@ -154,7 +179,12 @@ def predict_room_type(categories, confidences=None, polygon=None) -> tuple[str, 
     living_or_bed = n("bed") + n("couch") >= 0.5
     if n("table") >= 0.5 and n("chair") >= 1.5 and not living_or_bed:
         scores["dining room"] += 2.5
-    if n("sink") >= 0.5 and n("cabinet") >= 0.5 and n("toilet") < 0.5:
+    bath = sum(n(c) for c in BATH_ITEMS) >= 0.5
+    living = living_or_bed or n("table") >= 0.5
+    washing = n("towel") + n("clothes") >= 0.5
+    laundry = (not bath and not living and sum(n(c) for c in KITCHEN_ITEMS) < 0.5
+               and ((n("sink") >= 0.5 and n("cabinet") >= 0.5) or (n("sink") + n("cabinet") >= 0.5 and washing)))
+    if n("sink") >= 0.5 and n("cabinet") >= 0.5 and not bath and not laundry:
         scores["kitchen"] += 5.0
     if n("table") >= 0.5 and not living_or_bed:
         if n("shelf") >= 0.5:
@@ -170,6 +200,15 @@ def predict_room_type(categories, confidences=None, polygon=None) -> tuple[str, 
             scores["closet"] += 6.0
         if 0 < area <= TOILET_ROOM_MAX_AREA and n("toilet") >= 0.5:
             scores["toilet"] += 6.0
+    if laundry and (washing or 0 < area < LAUNDRY_MAX_AREA):
+        scores["laundry room"] += 7.0
+    elif laundry and n("sink") >= 0.5 and n("cabinet") >= 0.5:
+        scores["kitchen"] += 5.0  # a large room with a sink and cabinets is a kitchen after all
+    if n("gym equipment") >= 0.5 and area >= GARAGE_MIN_AREA and not living and not bath and n("sink") < 0.5:
+        scores["garage"] += 6.0
+    seen = [c for c, w in count.items() if w >= 0.5]
+    if seen and all(c in DECOR_ITEMS for c in seen) and CLOSET_MAX_AREA <= area < ENTRYWAY_MAX_AREA:
+        scores["entryway"] += 3.0
     total = sum(max(v, 0.0) for v in scores.values())
     if total <= 0:
         # size prior: no object evidence and not corridor-shaped
@@ -397,6 +436,18 @@ class TopoGraph:
             for c in cats:
                 counts[c] = counts.get(c, 0) + 1
             node["objects"] = counts
+        # a second living room is a family room (MP3D's 'family room/lounge'): the largest keeps the
+        # name, and one with more living-room evidence than the largest is left alone (on the TUNE
+        # houses homes 0.941 -> 0.946, rows 0.955 unchanged; without that exception 0.957 but rows
+        # 0.945: a living room lost its name to a larger dining room typed living room)
+        living = [rid for rid in self.region_ids if self.graph.nodes[rid]["room_type"] == "living room"]
+        if len(living) > 1:
+            areas = {rid: _shape_stats(self.graph.nodes[rid]["polygon"])[0] for rid in living}
+            keep = max(living, key=areas.get)
+            score = {rid: self.graph.nodes[rid]["type_scores"]["living room"] for rid in living}
+            for rid in living:
+                if rid != keep and score[rid] <= score[keep]:
+                    self.graph.nodes[rid]["room_type"] = "family room"
         return self
 
     # -- JSON ------------------------------------------------------------------------------------------
