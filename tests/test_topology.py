@@ -309,6 +309,7 @@ def test_benchmark_runs_and_writes_its_figures(tmp_path):
         height=120, progress=False, split="tune")
     tuned = json.loads((tmp_path / "topology_tune.json").read_text())
     assert tuned["provenance"]["config"]["split"] == "tune" and tuned["provenance"]["config"]["n_procthor"] == 0
+    assert set(tuned["targets_met"]) == {"rooms (merged) P/R >= 0.9, procedural", "doors P/R >= 0.9, procedural"}
     with pytest.raises(ValueError, match="tuning seeds only"):
         run(out_dir=tmp_path, seeds=[10000], home_seeds=(), source="scan", split="tune")
 

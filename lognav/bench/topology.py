@@ -450,16 +450,14 @@ def run(out_dir="paper_results/bench", seeds=None, n_procthor: int | None = None
     figures["extract_time_max_s"] = float(np.max(timings)) if timings else 0.0
     figures = {k: round(float(v), 4) for k, v in figures.items()}
     homes = {k: figures.get(f"homes_{k}", 0) for k in ("room_precision", "room_recall", "door_precision", "door_recall")}
-    targets = {
-        "rooms (merged) P/R >= 0.9, procedural": bool(figures.get("procedural_room_precision", 0) >= 0.9
-                                                      and figures.get("procedural_room_recall", 0) >= 0.9),
-        "rooms (merged) P/R >= 0.85, procthor": bool(figures.get("procthor_room_precision", 0) >= 0.85
-                                                     and figures.get("procthor_room_recall", 0) >= 0.85),
-        "doors P/R >= 0.9, procedural": bool(figures.get("procedural_door_precision", 0) >= 0.9
-                                             and figures.get("procedural_door_recall", 0) >= 0.9),
-        "doors P/R >= 0.9, procthor": bool(figures.get("procthor_door_precision", 0) >= 0.9
-                                           and figures.get("procthor_door_recall", 0) >= 0.9),
-    }
+    # targets of the suites this run holds (the tuning split has no ProcTHOR houses)
+    targets = {}
+    for suite, rooms_min in (("procedural", 0.9), ("procthor", 0.85)):
+        if f"{suite}_room_precision" in figures:
+            targets[f"rooms (merged) P/R >= {rooms_min:g}, {suite}"] = bool(
+                figures[f"{suite}_room_precision"] >= rooms_min and figures[f"{suite}_room_recall"] >= rooms_min)
+            targets[f"doors P/R >= 0.9, {suite}"] = bool(
+                figures[f"{suite}_door_precision"] >= 0.9 and figures[f"{suite}_door_recall"] >= 0.9)
     if home_seeds:
         targets.update({
             "rooms (merged) P/R >= 0.9, homes": bool(homes["room_precision"] >= 0.9 and homes["room_recall"] >= 0.9),
