@@ -3,7 +3,6 @@ import pytest
 from conftest import box_room_scene
 
 from lognav.memory.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap, coverage
-from lognav.scenes.model import Room, Scene, Wall
 from lognav.scenes.navigability import NavGrid
 from lognav.sim.camera import Camera, CameraConfig, camera_pose
 
@@ -59,23 +58,3 @@ def test_round_trip_arrays():
     back = OccupancyMap.from_arrays(occ.origin, occ.hits, occ.free_count)
     assert np.array_equal(back.grid, occ.grid)
 
-
-def test_no_free_space_where_no_floor_was_seen():
-    # a door in the room's x = 6 wall opens to the outside (no floor), where another wing's
-    # exterior wall stands at x = 8: the way to that wall is seen, but there is no floor under it
-    # (free space may run on by the floor allowance, two pixel rows: about 0.3 m here)
-    corners = [(0, 0), (6, 0), (6, 4), (0, 4)]
-    walls = [Wall(f"w{i}", corners[i], corners[(i + 1) % 4], holes=[(1.4, 2.6, 0.0, 2.1)] if i == 1 else [])
-             for i in range(4)]
-    walls.append(Wall("wing", (8, -1), (8, 5)))
-    scene = Scene("door out", [Room("r", "living room", corners)], walls, [], [])
-    cam = Camera(scene, CameraConfig(160, 120))
-    occ = OccupancyMap()
-    obs = cam.render(camera_pose(3.0, 2.0, 0.0))
-    occ.integrate(obs.depth, obs.intrinsics, obs.world_T_cam)
-    g = occ.grid
-    inside, outside = occ.to_cells(np.array([[5.5, 2.0], [7.0, 2.0]]))
-    assert g[tuple(inside)] == FREE
-    assert g[tuple(outside)] == UNKNOWN
-    assert (g[:, occ.to_cells(np.array([[6.5, 0.0]]))[0][1]:occ.to_cells(np.array([[7.9, 0.0]]))[0][1]] != FREE).all()
-    assert g[tuple(occ.to_cells(np.array([[7.95, 2.0]]))[0])] == OCCUPIED  # the wing's face is still seen

@@ -3,8 +3,7 @@
 Each frame's valid depth pixels are lifted to the world. Points in the robot's height band are
 *obstacle hits*, points in ``overhead_band`` (door lintels) *overhead hits*; for every image column a 2D ray is traced from the camera to the column's
 nearest hit (or to its farthest floor point when it sees only floor), marking the cells it passes
-as *free*, but not farther than the column's floor reaches (space with no floor seen under it, such
-as the outside seen through an exterior door, is not free). A cell is occupied once it collected ``min_hits`` hits, free when it was crossed and is
+as *free*. A cell is occupied once it collected ``min_hits`` hits, free when it was crossed and is
 not occupied, unknown otherwise. The map grows as frames arrive.
 
 Grid frame: cell ``(row, col)`` has its centre at ``origin + ((col + 0.5) * res, (row + 0.5) * res)``
@@ -183,25 +182,8 @@ class OccupancyMap:
         # free space: per column, up to the nearest obstacle (or the farthest floor point)
         dist = np.linalg.norm(pts - cam_xy, axis=-1)
         far_obstacle = np.where(obstacle, dist, np.inf).min(axis=0)
-        # free space needs floor under it: a column whose floor stops short of its nearest hit
-        # looks through an opening into space with no floor (out of an exterior door, at another
-        # wing's wall) and is carved only to where its floor, seen continuously from the camera,
-        # ends. Continuous: no gap wider than two pixel rows' spacing on the floor, (d^2 + h^2) / h
-        # * dtheta at distance d for a camera h above the floor (a far wall's base, low enough to
-        # count as floor, is not floor reached)
-        height = max(float(world_T_cam[2, 3]), self.resolution)
-        row_angle = stride / float(intrinsics[1, 1])
-        floor_dist = np.sort(np.where(floor, dist, np.inf), axis=0)
-        allowance = 2 * self.resolution + 2 * (floor_dist ** 2 + height ** 2) / height * row_angle
-        with np.errstate(invalid="ignore"):
-            broken = np.diff(floor_dist, axis=0) > allowance[:-1]
-        last = np.where(broken.any(axis=0), broken.argmax(axis=0), floor_dist.shape[0] - 1)
-        columns = np.arange(floor_dist.shape[1])
-        far_floor = floor_dist[last, columns]  # inf: no floor in the column
-        floor_end = far_floor + allowance[last, columns]
-        reach = np.where(np.isfinite(far_obstacle), far_obstacle - self.resolution,
-                         np.where(np.isfinite(far_floor), far_floor, -np.inf))
-        reach = np.where(np.isfinite(far_floor), np.minimum(reach, floor_end), reach)
+        far_floor = np.where(floor, dist, -np.inf).max(axis=0)
+        reach = np.where(np.isfinite(far_obstacle), far_obstacle - self.resolution, far_floor)
         cols = np.nonzero(np.isfinite(reach) & (reach > 0))[0]
         if len(cols) == 0:
             return
