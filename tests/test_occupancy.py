@@ -57,4 +57,3 @@ def test_round_trip_arrays():
     occ.hits[5, 5] = 3
     back = OccupancyMap.from_arrays(occ.origin, occ.hits, occ.free_count)
     assert np.array_equal(back.grid, occ.grid)
-

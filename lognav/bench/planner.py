@@ -122,7 +122,7 @@ def drive_closed_loop(planner, camera: Camera, grid: NavGrid, pose, goal_world, 
     cfg = config or ExecutorConfig()
     xy, yaw = np.array(pose[:2], float), float(pose[2])
     goal_world = np.asarray(goal_world, float)
-    driven = 0.0
+    driven, steps = 0.0, max_steps
     for step in range(max_steps):
         if np.linalg.norm(goal_world - xy) <= cfg.goal_tolerance:
             return {"collision_free": True, "reached": True, "steps": step, "driven_m": round(driven, 3)}
@@ -137,7 +137,8 @@ def drive_closed_loop(planner, camera: Camera, grid: NavGrid, pose, goal_world, 
             # ahead, not on one under its first keypoint)
             path = goal_world[None]
         stretch = advance(path, xy, cfg.step_m)
-        if not len(stretch):
+        if not len(stretch):  # a path of zero length: the planner stays where it is
+            steps = step + 1
             break
         if not path_collision_free(grid, stretch, xy):
             return {"collision_free": False, "reached": False, "steps": step + 1, "driven_m": round(driven, 3)}
@@ -146,7 +147,7 @@ def drive_closed_loop(planner, camera: Camera, grid: NavGrid, pose, goal_world, 
         yaw = float(np.arctan2(*(stretch[-1] - last)[::-1]))
         xy = stretch[-1]
     reached = bool(np.linalg.norm(goal_world - xy) <= cfg.goal_tolerance)
-    return {"collision_free": True, "reached": reached, "steps": max_steps, "driven_m": round(driven, 3)}
+    return {"collision_free": True, "reached": reached, "steps": steps, "driven_m": round(driven, 3)}
 
 
 def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_per_house: int = 50, reach_tolerance: float = 0.25,
