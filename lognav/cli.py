@@ -198,10 +198,22 @@ def _train(args) -> int:
 
 
 def _paper(args) -> int:
-    from .paper import run_paper
+    from .paper import paper_steps, run_paper, select_steps, step_states
 
+    if args.list:
+        steps = select_steps(paper_steps(args.quick), args.only)
+        rows = step_states(out_dir=args.out_dir, quick=args.quick, steps=steps)
+        known = [r["last_duration_s"] for r in rows if r["last_duration_s"] is not None and not r["up_to_date"]]
+        for r in rows:
+            last = (f"{r['last_duration_s'] / 60:.1f} min last time ({r['last_run']})"
+                    if r["last_duration_s"] is not None else "no earlier duration known")
+            print(f"  {r['step']}: {'up to date' if r['up_to_date'] else 'would run'}, {last}")
+        print(f"{sum(not r['up_to_date'] for r in rows)} of {len(rows)} steps would run, about "
+              f"{sum(known) / 3600:.1f} h on the last runs' timings (steps that found recordings cached ran shorter)"
+              + ("" if len(known) == sum(not r["up_to_date"] for r in rows) else " (some durations unknown)"))
+        return 0
     t0 = time.perf_counter()
-    result = run_paper(out_dir=args.out_dir, quick=args.quick, force=args.force)
+    result = run_paper(out_dir=args.out_dir, quick=args.quick, force=args.force, only=args.only)
     print(f"paper results in {args.out_dir} ({time.perf_counter() - t0:.0f} s)")
     for name, status in result["summary"].items():
         print(f"  {name}: {status}")
@@ -227,6 +239,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out-dir", default="paper_results")
     p.add_argument("--quick", action="store_true", help="small parameters (a smoke run)")
     p.add_argument("--force", action="store_true", help="rerun every step, even those whose content key is unchanged")
+    p.add_argument("--only", nargs="+", metavar="STEP",
+                   help="run and compare only these steps (e.g. `--only topology query 00_scenes`)")
+    p.add_argument("--list", action="store_true",
+                   help="list the steps, whether each is up to date and how long it took last; run nothing")
     p.set_defaults(func=_paper)
 
     from .bench import BENCHMARKS

@@ -24,3 +24,7 @@ class SceneWarning(UserWarning):
 
 class PoseError(LognavError, ValueError):
     """A robot or camera pose that is not usable in the scene (inside an obstacle, outside the house)."""
+
+
+class UsageError(LognavError, ValueError):
+    """A command-line or API argument that names nothing this package has (a step, a benchmark)."""

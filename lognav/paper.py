@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Callable
 
 from .bench import BENCHMARKS, Figure
+from .errors import UsageError
 from .io.atomic import atomic_write_text
 from .io.cache import cache_dir as default_cache_dir
 from .provenance import REPO_ROOT, git_commit, provenance, write_json
@@ -124,6 +125,26 @@ def paper_steps(quick: bool = False, notebooks_dir=None, benchmarks=None) -> lis
     return steps
 
 
+def select_steps(steps: list[Step], only) -> list[Step]:
+    """The steps named in ``only`` (``query``, ``bench query``, ``00_scenes`` or ``notebook 00_scenes``),
+    in run order; every step when ``only`` is empty.
+
+    Raises
+    ------
+    UsageError
+        A name that is no step, with the list of steps.
+    """
+    if not only:
+        return list(steps)
+    short = {s.name: s.name.split(" ", 1)[-1] for s in steps}
+    wanted = {str(n).strip() for n in only}
+    unknown = sorted(n for n in wanted if n not in short and n not in short.values())
+    if unknown:
+        raise UsageError(f"no paper step named {', '.join(map(repr, unknown))}; the steps are: "
+                         + ", ".join(short.values()) + " (`lognav paper --list` shows them with their last durations)")
+    return [s for s in steps if s.name in wanted or short[s.name] in wanted]
+
+
 # ---------------------------------------------------------------------------------------------
 # Reproduction report
 # ---------------------------------------------------------------------------------------------
@@ -216,7 +237,9 @@ def report_markdown(report: dict, machine: str) -> str:
     lines = [f"# Reproduction: {report['verdict']}", "",
              f"This run ({machine}) against the committed results: {report['n_same']} figures the same, "
              f"{report['n_within_tolerance']} within tolerance, {report['n_not_reproduced']} not reproduced, "
-             f"{report['n_timings']} timings shown but not judged (they depend on the machine).", "",
+             f"{report['n_timings']} timings shown but not judged (they depend on the machine)."
+             + (f" Only {', '.join(report['only'])} (`--only`); not compared: {', '.join(report['not_compared'])}."
+                if report.get("only") else ""), "",
              "| step | figure | committed | this run | tolerance | verdict |", "|---|---|---|---|---|---|"]
     for r in report["figures"]:
         lines.append(f"| {r['step']} | `{r['figure']}` | {_fmt(r['committed'])} | {_fmt(r['this_run'])} | "
@@ -241,8 +264,48 @@ def _is_done(record_path: Path, key: str, out_dir: Path, step: Step) -> bool:
     return record.get("key") == key and all((out_dir / o).is_file() for o in step.outputs)
 
 
+def step_states(out_dir="paper_results", quick: bool = False, steps: list[Step] | None = None, cache_dir=None,
+                reference_dir=None) -> list[dict]:
+    """Per step: whether a run would skip it, and how long it took last (here, else in the committed run).
+
+    Returns
+    -------
+    list of dict
+        ``{"step", "up_to_date", "last_duration_s", "last_run"}`` in run order; ``last_run`` says
+        where the duration comes from (``this folder``, the committed result's ``committed <commit>``,
+        else the committed ``paper_run.json``'s) or is None.
+    """
+    out_dir = Path(out_dir)
+    cache_dir = Path(cache_dir or default_cache_dir("paper"))
+    steps = steps if steps is not None else paper_steps(quick)
+    digest = source_digest()
+    last_run = committed_json("paper_run.json", Path(reference_dir or out_dir)) or {}
+    run_durations = lookup(last_run, "provenance.durations_s") or {}
+    rows = []
+    for step in steps:
+        record_path = _cache_file(cache_dir, out_dir, step)
+        try:
+            record = json.loads(record_path.read_text())
+        except (OSError, json.JSONDecodeError):
+            record = None
+        duration, source = (record.get("duration_s"), "this folder") if record else (None, None)
+        if duration is None and step.name.startswith("bench "):
+            committed = committed_json(step.outputs[0], Path(reference_dir or out_dir))
+            total = lookup(committed, "provenance.durations_s.total") if committed else None
+            if total is not None:
+                duration = total
+                source = f"committed {str(lookup(committed, 'provenance.git_commit'))[:7]}"
+        if duration is None and step.name in run_durations:
+            duration = run_durations[step.name]
+            source = f"committed paper run {str(lookup(last_run, 'provenance.git_commit'))[:7]}"
+        rows.append({"step": step.name, "up_to_date": _is_done(record_path, step_key(step, digest), out_dir, step),
+                     "last_duration_s": duration, "last_run": source})
+    return rows
+
+
 def run_paper(out_dir="paper_results", quick: bool = False, force: bool = False, notebooks_dir=None,
-              steps: list[Step] | None = None, cache_dir=None, reference_dir=None, progress: bool = True) -> dict:
+              steps: list[Step] | None = None, cache_dir=None, reference_dir=None, progress: bool = True,
+              only=None) -> dict:
     """Run every step whose content key changed; then the reproduction report.
 
     Parameters
@@ -260,6 +323,9 @@ def run_paper(out_dir="paper_results", quick: bool = False, force: bool = False,
     reference_dir : path, optional
         Where the committed results live (default: ``out_dir``; read from git HEAD when inside
         the repository, so a resumed run still compares with the commit, not its own output).
+    only : sequence of str, optional
+        Run and compare only these steps (:func:`select_steps`); the report then says which
+        steps it covers and that the others were not compared.
 
     Returns
     -------
@@ -271,7 +337,8 @@ def run_paper(out_dir="paper_results", quick: bool = False, force: bool = False,
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     cache_dir = Path(cache_dir or default_cache_dir("paper"))
-    steps = steps if steps is not None else paper_steps(quick, notebooks_dir)
+    all_steps = steps if steps is not None else paper_steps(quick, notebooks_dir)
+    steps = select_steps(all_steps, only)
     committed = {} if quick else snapshot_committed(steps, Path(reference_dir or out_dir))
     commit = git_commit()
     if commit.endswith("-dirty"):
@@ -300,9 +367,13 @@ def run_paper(out_dir="paper_results", quick: bool = False, force: bool = False,
         report = {"verdict": "not compared (quick parameters)", "figures": []}
     else:
         report = reproduction_report(steps, committed, out_dir)
+        if only:
+            report["only"] = [s.name for s in steps]
+            report["not_compared"] = [s.name for s in all_steps if s not in steps]
         write_json(out_dir / "reproduction.json", {**report, "provenance": provenance({"quick": quick})})
         atomic_write_text(out_dir / "reproduction.md", report_markdown(report, machine))
     write_json(out_dir / "paper_run.json", {"summary": summary, "reproduction": report.get("verdict"),
-                                            "provenance": provenance({"quick": quick, "force": force},
+                                            "provenance": provenance({"quick": quick, "force": force,
+                                                                      "only": [s.name for s in steps] if only else None},
                                                                      durations=durations)})
     return {"summary": summary, "reproduction": report}

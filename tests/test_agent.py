@@ -73,10 +73,18 @@ def test_context_has_the_papers_eight_fields_and_is_json():
 class _Chat(BaseHTTPRequestHandler):
     answers: list = []
     requests: list = []
+    refused_formats: set = set()  # response_format types answered with HTTP 422, as a server without them does
+    broken = False  # every request answered with a 500 that is not about the format
 
     def do_POST(self):  # noqa: N802 (http.server's name)
         body = json.loads(self.rfile.read(int(self.headers["Content-Length"])))
         type(self).requests.append((self.path, body))
+        if type(self).broken:
+            self.send_error(500, "out of memory")
+            return
+        if body.get("response_format", {}).get("type") in type(self).refused_formats:
+            self.send_error(422, "unsupported response_format", "response_format: type not supported")
+            return
         answer = type(self).answers.pop(0) if type(self).answers else "garbage"
         payload = json.dumps({"choices": [{"message": {"role": "assistant", "content": answer}}]}).encode()
         self.send_response(200)
@@ -95,6 +103,7 @@ def chat_server():
     thread = threading.Thread(target=server.serve_forever, daemon=True)
     thread.start()
     _Chat.requests.clear()
+    _Chat.refused_formats, _Chat.broken = set(), False
     yield server, f"http://127.0.0.1:{server.server_address[1]}"
     server.shutdown()
     server.server_close()
@@ -108,6 +117,44 @@ def test_openai_backend_takes_a_valid_answer(chat_server):
     path, body = _Chat.requests[0]
     assert path == "/v1/chat/completions"
     assert json.loads(body["messages"][1]["content"])["S"]["event"] == "fear"
+
+
+def test_openai_backend_constrains_the_answer_to_the_allowed_actions(chat_server):
+    _, url = chat_server
+    _Chat.answers = ['{"action": "replan_local", "reason": "fear"}']
+    ctx = _map_context("fear", local_replans_segment=0)
+    OpenAIBackend(url).decide(ctx)
+    fmt = _Chat.requests[0][1]["response_format"]
+    assert fmt["type"] == "json_schema" and fmt["json_schema"]["strict"]
+    schema = fmt["json_schema"]["schema"]
+    assert schema["properties"]["action"]["enum"] == list(ctx["O"]) and schema["required"] == ["action"]
+
+
+def test_openai_backend_steps_down_when_a_server_refuses_a_response_format(chat_server):
+    _, url = chat_server
+    _Chat.refused_formats = {"json_schema"}
+    _Chat.answers = ['{"action": "replan_global", "reason": "x"}', '{"action": "navigate", "reason": "y"}']
+    backend = OpenAIBackend(url)
+    d = backend.decide(_map_context("fear", local_replans_segment=0))
+    assert d.action == "replan_global" and not d.fallback and not d.errors
+    assert backend.structured == "json_object"  # llama-cpp-python's form, with the schema
+    assert [b.get("response_format", {}).get("type") for _, b in _Chat.requests] == ["json_schema", "json_object"]
+    assert "enum" in json.dumps(_Chat.requests[1][1]["response_format"]["schema"])
+    backend.decide(_map_context("planned"))
+    assert _Chat.requests[2][1]["response_format"]["type"] == "json_object", "the accepted style is kept"
+    # a server that takes no response_format at all still gets asked, without one
+    _Chat.refused_formats = {"json_schema", "json_object"}
+    plain = OpenAIBackend(url)
+    _Chat.answers = ["navigate"]
+    assert plain.decide(_map_context("planned")).action == "navigate" and plain.structured == "none"
+    assert "response_format" not in _Chat.requests[-1][1]
+    # a server error that is not about the format is a failed request, not a refusal of the style
+    _Chat.broken = True
+    strict = OpenAIBackend(url)
+    d = strict.decide(_map_context("planned"))
+    assert d.fallback and strict.structured == "json_schema" and "500" in d.errors[0]
+    with pytest.raises(BackendError, match="structured='yaml'"):
+        OpenAIBackend(url, structured="yaml")
 
 
 def test_openai_backend_garbage_is_retried_then_the_rules_decide(chat_server):

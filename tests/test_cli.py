@@ -39,6 +39,15 @@ def test_errors_are_reported_not_raised(tmp_path, capsys):
     assert main(["bench", "nope"]) == 2
 
 
+def test_paper_list_and_only(tmp_path, capsys):
+    assert main(["paper", "--list", "--out-dir", str(tmp_path), "--only", "render", "00_scenes"]) == 0
+    out = capsys.readouterr().out
+    assert "notebook 00_scenes: would run" in out and "bench render: would run" in out and "2 of 2 steps" in out
+    assert not (tmp_path / "paper_run.json").exists(), "--list runs nothing"
+    assert main(["paper", "--out-dir", str(tmp_path), "--only", "rendr"]) == 2
+    assert "no paper step named 'rendr'" in capsys.readouterr().err
+
+
 def test_query_a_missing_or_corrupt_map_says_so(tmp_path, capsys):
     from lognav.cli import main
 

@@ -40,13 +40,13 @@ def test_openai_backend_against_llama_cpp_server(gguf):
         with urllib.request.urlopen(server.url + "/v1/models", timeout=10) as resp:
             assert json.loads(resp.read().decode())["data"], "the server lists its model"
         ctx = _map_context("fear", local_replans_segment=0)
-        d = OpenAIBackend(server.url, timeout=120.0, retries=1).decide(ctx)
-        # a 270M base model rarely answers in the asked JSON: whatever it says is validated, and an
-        # invalid answer falls back to the rules with the reason kept
-        assert d.action in ctx["O"]
-        assert isinstance(d.raw, str), d.errors  # the server answered with a chat completion
-        if d.fallback:
-            assert d.errors and d.action == "replan_local"
+        backend = OpenAIBackend(server.url, timeout=120.0, retries=1)
+        d = backend.decide(ctx)
+        # a 270M base model rarely answers in the asked JSON by itself; the server's grammar from
+        # the schema (llama-cpp-python takes json_object with a schema) makes it answer an allowed name
+        assert backend.structured == "json_object", d.errors
+        assert not d.fallback and d.action in ctx["O"], (d.raw, d.errors)
+        assert json.loads(d.raw)["action"] == d.action
     assert server.process is None  # stopped on exit
 
 

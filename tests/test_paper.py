@@ -16,7 +16,9 @@ from lognav.paper import (
     paper_steps,
     reproduction_report,
     run_paper,
+    select_steps,
     step_key,
+    step_states,
     verdict,
 )
 
@@ -114,6 +116,41 @@ def test_reproduction_report_compares_with_the_committed_run(folders):
     # the same values again: reproduced
     rec2 = Recorder({"a": 0.5, "b": 0.7, "c": 0.9})
     assert _run(rec2, "abc", folders, force=True)["reproduction"]["verdict"] == "reproduced"
+
+
+def test_only_runs_and_compares_the_named_steps(folders):
+    out, cache, ref = folders
+    committed = Recorder({"a": 0.5, "b": 0.7, "c": 0.9})
+    run_paper(out_dir=ref, steps=[committed.step(n) for n in "abc"], cache_dir=cache / "x", progress=False)
+    rec = Recorder({"a": 0.5, "b": 0.1, "c": 0.9})
+    result = _run(rec, "abc", folders, only=["c", "bench a"])
+    assert rec.runs == ["a", "c"], "run order kept, b not run"
+    report = result["reproduction"]
+    assert report["verdict"] == "reproduced", "b differs but was not part of this run"
+    assert report["only"] == ["bench a", "bench c"] and report["not_compared"] == ["bench b"]
+    assert {r["step"] for r in report["figures"]} == {"bench a", "bench c"}
+    assert "not compared: bench b" in (out / "reproduction.md").read_text()
+    assert json.loads((out / "paper_run.json").read_text())["provenance"]["config"]["only"] == ["bench a", "bench c"]
+
+
+def test_only_with_an_unknown_name_lists_the_steps():
+    from lognav.errors import UsageError
+
+    rec = Recorder({"a": 0.5, "b": 0.7})
+    steps = [rec.step(n) for n in "ab"]
+    with pytest.raises(UsageError, match=r"no paper step named 'quer'; the steps are: a, b"):
+        select_steps(steps, ["quer"])
+    assert select_steps(steps, None) == steps
+
+
+def test_step_states_say_what_would_run_and_how_long_it_took(folders):
+    out, cache, ref = folders
+    rec = Recorder({"a": 0.5, "b": 0.7})
+    _run(rec, "a", folders)
+    rows = step_states(out_dir=out, steps=[rec.step(n) for n in "ab"], cache_dir=cache, reference_dir=ref)
+    assert [r["step"] for r in rows] == ["bench a", "bench b"]
+    assert rows[0]["up_to_date"] and rows[0]["last_run"] == "this folder" and rows[0]["last_duration_s"] >= 0
+    assert not rows[1]["up_to_date"] and rows[1]["last_duration_s"] is None
 
 
 def test_verdicts_and_lookup():

@@ -110,24 +110,68 @@ class OpenAIBackend:
     timeout : float [s]
     retries : int
         Further tries after an invalid answer or a failed request.
+    structured : {"auto", "json_schema", "json_object", "none"}
+        How the answer is constrained to ``{"action": one of the allowed names}``:
+        ``json_schema`` is OpenAI's structured-output ``response_format``; ``json_object`` with a
+        ``schema`` is llama-cpp-python's (it compiles the schema into a grammar); ``none`` sends no
+        constraint (the answer is still validated). ``auto`` tries them in that order, stepping down
+        when a server refuses a format (an HTTP error whose body names ``response_format``), and
+        keeps the first one accepted.
     """
 
     name = "openai"
+    STRUCTURED = ("json_schema", "json_object", "none")
 
     def __init__(self, url: str, model: str = "local", timeout: float = 30.0, retries: int = 1,
-                 fallback: RulesBackend | None = None, api_key: str | None = None):
+                 fallback: RulesBackend | None = None, api_key: str | None = None, structured: str = "auto"):
         if not isinstance(url, str) or not url.startswith(("http://", "https://")):
             raise BackendError(f"OpenAI backend URL {url!r} must start with http:// or https:// "
                                "(e.g. http://127.0.0.1:8000 for `python -m llama_cpp.server`)")
+        if structured != "auto" and structured not in self.STRUCTURED:
+            raise BackendError(f"structured={structured!r}: expected auto or one of {', '.join(self.STRUCTURED)}")
         self.url = url.rstrip("/") + ("" if url.rstrip("/").endswith("/v1") else "/v1") + "/chat/completions"
         self.model, self.timeout, self.retries = model, float(timeout), int(retries)
         self.fallback = fallback or RulesBackend()
         self.api_key = api_key
+        self._styles = list(self.STRUCTURED) if structured == "auto" else [structured]
+
+    @property
+    def structured(self) -> str:
+        """The constraint style in use (the first the server has not refused)."""
+        return self._styles[0]
+
+    @staticmethod
+    def response_format(allowed, style: str) -> dict | None:
+        """The request's ``response_format`` that admits only ``{"action": <one of allowed>}``."""
+        # the action only: a free-text reason under a grammar runs to max_tokens on a small model
+        # (llama-cpp-python ignores maxLength), ~0.1 s per token on 2 cores
+        schema = {"type": "object", "properties": {"action": {"type": "string", "enum": list(allowed)}},
+                  "required": ["action"], "additionalProperties": False}
+        if style == "json_schema":
+            return {"type": "json_schema", "json_schema": {"name": "agent_action", "strict": True, "schema": schema}}
+        if style == "json_object":
+            return {"type": "json_object", "schema": schema}
+        return None
 
     def _ask(self, context: dict) -> str:
-        body = {"model": self.model, "temperature": 0.0, "max_tokens": 64,
+        """The server's answer text; a refused ``response_format`` steps down to the next style."""
+        while True:
+            try:
+                return self._post(context, self._styles[0])
+            except urllib.error.HTTPError as exc:
+                # llama-cpp-python answers 500 with its validation error; others 400 or 422
+                detail = exc.read().decode(errors="replace")[:2000] if exc.fp is not None else ""
+                if exc.code not in (400, 422, 500) or "response_format" not in detail or len(self._styles) == 1:
+                    raise
+                self._styles.pop(0)  # this server does not take that response_format: try the next
+
+    def _post(self, context: dict, style: str) -> str:
+        body = {"model": self.model, "temperature": 0.0, "max_tokens": 96,
                 "messages": [{"role": "system", "content": SYSTEM_PROMPT},
                              {"role": "user", "content": json.dumps(context)}]}
+        response_format = self.response_format(context["O"], style)
+        if response_format is not None:
+            body["response_format"] = response_format
         headers = {"Content-Type": "application/json"}
         if self.api_key:
             headers["Authorization"] = f"Bearer {self.api_key}"

@@ -3,9 +3,12 @@
 Decision points come from real tasks: the rules agent runs tasks in EVAL houses changed after
 mapping (closed doors and boxes on the route, :mod:`lognav.scenes.changes`, so that trouble and
 replanning occur), every context is logged, and each backend is then asked for each logged
-context. Figures per backend: agreement with the rules (overall and per status event), the share
-of answers that were invalid and fell back to the rules, and the median latency. Beside them,
-chance: a uniform pick among the actions allowed at each point (seeded).
+context. Figures per backend: agreement with the rules (overall and per status event; a fallback
+answer is the rules' own, so ``*_model_agreement`` counts the model's valid answers only), the
+share of answers that were invalid and fell back to the rules, and the median latency. Beside
+them, chance: a uniform pick among the actions allowed at each point (seeded). The ``openai``
+backend asks for structured output (a JSON schema whose action is an enum of the allowed names;
+the style the server took is in the provenance).
 
 Backends tried: ``rules`` (the reference, agreement 1 by construction); ``llamacpp`` with the
 bundled Gemma 3 270M GGUF (:mod:`lognav.agent.llm`; ``LOGNAV_GGUF`` names another); ``openai``
@@ -100,7 +103,7 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES[:3], tasks_per_
     figures = {"n_decision_points": len(points),
                "chance_agreement": float(np.mean([c == r for c, r in zip(chance, reference)])) if points else float("nan"),
                "chance_expected": float(np.mean([1.0 / len(p["context"]["O"]) for p in points])) if points else float("nan")}
-    per_event = {}
+    per_event, structured = {}, {}
     with contextlib.ExitStack() as stack:
         available, missing = _backends(stack)
         for name, backend in available.items():
@@ -108,6 +111,11 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES[:3], tasks_per_
             agree = [d.action == r for d, r in zip(answers, reference)]
             figures[f"{name}_agreement"] = float(np.mean(agree)) if agree else float("nan")
             figures[f"{name}_fallback_share"] = float(np.mean([d.fallback for d in answers])) if answers else float("nan")
+            # the model's own choices: a fallback is the rules' answer, so it counts as no agreement
+            figures[f"{name}_model_agreement"] = (float(np.mean([a and not d.fallback for d, a in zip(answers, agree)]))
+                                                  if answers else float("nan"))
+            if hasattr(backend, "structured"):
+                structured[name] = backend.structured
             figures[f"{name}_latency_ms_median"] = (float(np.median([d.seconds for d in answers]) * 1e3) if answers
                                                     else float("nan"))
             per_event[name] = {e: float(np.mean([a for a, ev in zip(agree, events) if ev == e]))
@@ -116,6 +124,6 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES[:3], tasks_per_
     counts = {str(e): events.count(e) for e in sorted(set(events), key=str)}
     write_json(Path(out_dir) / "agent.json", {**figures, "per_event_agreement": per_event, "events": counts,
                                               "not_available": missing, "provenance": provenance(
-        config={"tasks_per_house": tasks_per_house, "backends": list(available)},
+        config={"tasks_per_house": tasks_per_house, "backends": list(available), "structured_output": structured},
         seeds={"houses": [int(s) for s in seeds], "tasks": seed}, durations={"total": round(time.perf_counter() - t_start, 1)})})
     return figures
