@@ -16,6 +16,7 @@ Usage::
 from __future__ import annotations
 
 import hashlib
+import inspect
 import json
 import shutil
 from dataclasses import asdict, dataclass, field
@@ -27,7 +28,7 @@ from .explore.frontier import ExplorationConfig, explore
 from .io.atomic import atomic_write_text
 from .io.cache import cache_root
 from .memory.mapping import MappingConfig, cached_map
-from .provenance import code_digest
+from .provenance import recording_code_digest
 
 
 @dataclass
@@ -62,7 +63,8 @@ class MappedScene:
 def record_scene(scene, exploration: ExplorationConfig | None = None, seed: int = 0, cache_dir=None,
                  progress: bool = True) -> tuple[Path, dict]:
     """Explore a house once and keep its recording, keyed by the scene, the config, the seed and
-    the core library's source.
+    the source that makes recordings (:func:`lognav.provenance.recording_code_digest` and this
+    function's own), so a change to the topology or the field reuses them.
 
     Parameters
     ----------
@@ -79,7 +81,8 @@ def record_scene(scene, exploration: ExplorationConfig | None = None, seed: int 
     (Path of the recording folder, dict exploration summary: coverage, path length, frames, ...)
     """
     exploration = exploration or ExplorationConfig()
-    h = hashlib.sha256(code_digest().encode())
+    h = hashlib.sha256(recording_code_digest().encode())
+    h.update(inspect.getsource(record_scene).encode())
     h.update(json.dumps(scene.to_dict(), sort_keys=True).encode())
     h.update(json.dumps(asdict(exploration), sort_keys=True, default=str).encode())
     h.update(str(seed).encode())

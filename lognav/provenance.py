@@ -49,23 +49,37 @@ def _module_file(parts: list[str]) -> Path | None:
     return None
 
 
-def imported_files(roots=MAPPING_ROOTS) -> list[Path]:
+EXPLORATION_ROOTS = ("explore/frontier.py",)
+"""Where recordings are made; :func:`recording_code_digest` follows their imports."""
+
+
+def imported_files(roots=MAPPING_ROOTS, follow_parent_inits: bool = True) -> list[Path]:
     """Every lognav source file the ``roots`` reach through their imports (module-level and
-    function-local alike, read statically), the packages' ``__init__`` files included."""
+    function-local alike, read statically), the packages' ``__init__`` files included.
+
+    With ``follow_parent_inits=False`` a package ``__init__`` that is reached only because a
+    submodule of it is imported is included but its own imports are not followed (importing
+    ``memory.occupancy`` runs ``memory/__init__``, which imports the topology, but nothing of the
+    topology is used); an ``__init__`` imported by name is followed as any module.
+    """
     import ast
 
-    todo = [REPO_ROOT / "lognav" / r for r in roots]
+    todo = [(REPO_ROOT / "lognav" / r, True) for r in roots]
     seen: set[Path] = set()
+    scanned: set[Path] = set()
     while todo:
-        path = todo.pop()
-        if path in seen or not path.is_file():
+        path, scan = todo.pop()
+        if not path.is_file() or path in scanned or (path in seen and not scan):
             continue
         seen.add(path)
+        if not scan:
+            continue
+        scanned.add(path)
         pkg = list(path.relative_to(REPO_ROOT / "lognav").parts[:-1])
         for k in range(len(pkg) + 1):  # importing a module runs its packages' __init__
             init = _module_file(pkg[:k])
             if init is not None and init.name == "__init__.py":
-                todo.append(init)
+                todo.append((init, follow_parent_inits or init == path))
         for node in ast.walk(ast.parse(path.read_text())):
             targets = []
             if isinstance(node, ast.ImportFrom):
@@ -83,7 +97,7 @@ def imported_files(roots=MAPPING_ROOTS) -> list[Path]:
             for t in targets:
                 f = _module_file(t)
                 if f is not None:
-                    todo.append(f)
+                    todo.append((f, True))
     return sorted(seen)
 
 
@@ -94,12 +108,25 @@ def code_digest() -> str:
     That is every file :data:`MAPPING_ROOTS` reach through their imports
     (:func:`imported_files`): exploration, mapping, the encoders, the scenes and the simulator they
     use, and nothing above them (navigation, the agent, evaluation, benchmarks, views). Cached
-    recordings and maps put it in their keys, so a change to the code that produced them rebuilds
-    them instead of silently reusing what older code made, while work elsewhere reuses them.
+    maps and crops put it in their keys (recordings the narrower :func:`recording_code_digest`), so
+    a change to the code that produced them rebuilds them instead of silently reusing what older
+    code made, while work elsewhere reuses them.
     """
+    return _digest(imported_files())
+
+
+@functools.lru_cache(maxsize=None)
+def recording_code_digest() -> str:
+    """sha256 of the source that makes recordings: what :data:`EXPLORATION_ROOTS` import
+    (exploration, its occupancy map and grid planning, the simulator, the scenes), not the
+    topology, the field or the encoders, so changing those rebuilds maps but reuses recordings."""
+    return _digest(imported_files(EXPLORATION_ROOTS, follow_parent_inits=False))
+
+
+def _digest(paths) -> str:
     h = hashlib.sha256()
     root = REPO_ROOT / "lognav"
-    for path in imported_files():
+    for path in paths:
         h.update(path.relative_to(root).as_posix().encode())
         h.update(path.read_bytes())
     return h.hexdigest()

@@ -87,3 +87,20 @@ def test_map_cache_keys_follow_what_mapping_imports():
     for above in ("agent/loop.py", "planning/executor.py", "planning/local_planner.py", "sim/physics.py", "eval/runner.py",
                   "bench/query.py", "viz/topdown.py", "scenes/changes.py"):
         assert above not in files
+
+
+def test_recording_keys_follow_what_exploration_imports_not_the_topology():
+    from lognav.provenance import EXPLORATION_ROOTS, REPO_ROOT, imported_files
+
+    files = {p.relative_to(REPO_ROOT / "lognav").as_posix()
+             for p in imported_files(EXPLORATION_ROOTS, follow_parent_inits=False)}
+    for needed in ("explore/frontier.py", "memory/occupancy.py", "planning/grid.py", "sim/camera.py", "sim/env.py",
+                   "scenes/model.py", "memory/__init__.py"):
+        assert needed in files
+    for not_used in ("memory/topology.py", "memory/rooms.py", "memory/field.py", "encoders/image_tower.py",
+                     "memory/mapping.py", "pipeline.py"):
+        assert not_used not in files
+    # followed as usual, a parent package's __init__ pulls its siblings in
+    assert "memory/topology.py" in {p.relative_to(REPO_ROOT / "lognav").as_posix()
+                                    for p in imported_files(EXPLORATION_ROOTS)}
+
