@@ -18,7 +18,10 @@ from __future__ import annotations
 import hashlib
 import inspect
 import json
+import multiprocessing
+import os
 import shutil
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -60,6 +63,70 @@ class MappedScene:
     timings: dict = field(default_factory=dict)
 
 
+def recording_folder(scene, exploration: ExplorationConfig | None = None, seed: int = 0, cache_dir=None) -> Path:
+    """Where :func:`record_scene` keeps this house's recording; the content key is in its name."""
+    exploration = exploration or ExplorationConfig()
+    h = hashlib.sha256(recording_code_digest().encode())
+    h.update(inspect.getsource(record_scene).encode())
+    h.update(json.dumps(scene.to_dict(), sort_keys=True).encode())
+    h.update(json.dumps(asdict(exploration), sort_keys=True, default=str).encode())
+    h.update(str(seed).encode())
+    return cache_root(cache_dir) / "recordings" / f"{scene.name}-{h.hexdigest()[:16]}"
+
+
+def default_workers() -> int:
+    """Processes for work split by house: ``$LOGNAV_WORKERS`` if set, else the CPU count."""
+    value = os.environ.get("LOGNAV_WORKERS")
+    if value is None:
+        return os.cpu_count() or 1
+    try:
+        workers = int(value)
+    except ValueError:
+        raise ValueError(f"LOGNAV_WORKERS={value!r} is not a whole number; set it to 1 to record houses one "
+                         "at a time, or unset it to use every core") from None
+    if workers < 1:
+        raise ValueError(f"LOGNAV_WORKERS={value!r}: needs at least 1")
+    return workers
+
+
+def record_scenes(jobs, workers: int | None = None, cache_dir=None, progress: bool = True) -> list[tuple[Path, dict]]:
+    """:func:`record_scene` for many houses, the ones not cached yet ``workers`` at a time.
+
+    Exploration runs on one core (numpy and the ray caster), so houses are recorded in parallel
+    processes (spawned, each its own interpreter); a recording does not depend on which process
+    made it, so the result is the same as one by one.
+
+    Parameters
+    ----------
+    jobs : iterable of (Scene, ExplorationConfig or None, int seed)
+    workers : int, optional
+        Processes (default :func:`default_workers`); 1 records in this process.
+    cache_dir : path, optional
+        Cache root, as for :func:`record_scene`.
+
+    Returns
+    -------
+    list of (Path of the recording folder, dict exploration summary), in the order of ``jobs``
+    """
+    jobs = [(scene, exploration or ExplorationConfig(), int(seed)) for scene, exploration, seed in jobs]
+    root = cache_root(cache_dir).resolve()
+    todo = {}
+    for scene, exploration, seed in jobs:  # one process per missing recording, never two on the same
+        folder = recording_folder(scene, exploration, seed, root)
+        if not (folder / "exploration_summary.json").exists():
+            todo.setdefault(folder, (scene, exploration, seed))
+    workers = min(default_workers() if workers is None else int(workers), len(todo))
+    if workers > 1:
+        from tqdm.auto import tqdm
+
+        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            futures = [pool.submit(record_scene, *job, root, False) for job in todo.values()]
+            for future in tqdm(as_completed(futures), total=len(futures), desc=f"recording houses ({workers} processes)",
+                               disable=not progress):
+                future.result()
+    return [record_scene(scene, exploration, seed, root, progress) for scene, exploration, seed in jobs]
+
+
 def record_scene(scene, exploration: ExplorationConfig | None = None, seed: int = 0, cache_dir=None,
                  progress: bool = True) -> tuple[Path, dict]:
     """Explore a house once and keep its recording, keyed by the scene, the config, the seed and
@@ -81,12 +148,7 @@ def record_scene(scene, exploration: ExplorationConfig | None = None, seed: int 
     (Path of the recording folder, dict exploration summary: coverage, path length, frames, ...)
     """
     exploration = exploration or ExplorationConfig()
-    h = hashlib.sha256(recording_code_digest().encode())
-    h.update(inspect.getsource(record_scene).encode())
-    h.update(json.dumps(scene.to_dict(), sort_keys=True).encode())
-    h.update(json.dumps(asdict(exploration), sort_keys=True, default=str).encode())
-    h.update(str(seed).encode())
-    folder = cache_root(cache_dir) / "recordings" / f"{scene.name}-{h.hexdigest()[:16]}"
+    folder = recording_folder(scene, exploration, seed, cache_dir)
     done = folder / "exploration_summary.json"
     if not done.exists():
         partial = folder.with_name(folder.name + ".partial")

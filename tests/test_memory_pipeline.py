@@ -116,3 +116,32 @@ def test_point_goals_are_snapped_or_rejected(mapped):
         q.text("  ")
     with pytest.raises(QueryError, match="uint8 RGB"):
         q.image(np.zeros((4, 4)))
+
+
+def test_houses_recorded_in_parallel_processes_are_the_ones_recorded_one_by_one(tmp_path):
+    from lognav.explore.frontier import ExplorationConfig
+    from lognav.memory.mapping import recording_digest
+    from lognav.pipeline import record_scenes, recording_folder
+    from lognav.scenes.procedural import generate_house
+
+    houses = [generate_house(10_001, n_rooms=2), generate_house(10_002, n_rooms=2)]
+    config = ExplorationConfig(width=80, height=60)
+    jobs = [(h, config, 0) for h in houses] + [(houses[0], config, 0)]  # a house asked twice is recorded once
+    parallel = record_scenes(jobs, workers=2, cache_dir=tmp_path / "a", progress=False)
+    serial = record_scenes(jobs[:2], workers=1, cache_dir=tmp_path / "b", progress=False)
+    assert [p for p, _ in parallel] == [recording_folder(h, config, 0, tmp_path / "a") for h in (*houses, houses[0])]
+    for (pa, sa), (pb, sb) in zip(parallel, serial):
+        assert recording_digest(pa) == recording_digest(pb)
+        assert {k: v for k, v in sa.items() if k != "duration_s"} == {k: v for k, v in sb.items() if k != "duration_s"}
+    assert len(list((tmp_path / "a" / "recordings").iterdir())) == 2
+
+
+def test_workers_from_the_environment(monkeypatch):
+    from lognav.pipeline import default_workers
+
+    monkeypatch.setenv("LOGNAV_WORKERS", "3")
+    assert default_workers() == 3
+    for bad in ("two", "0"):
+        monkeypatch.setenv("LOGNAV_WORKERS", bad)
+        with pytest.raises(ValueError, match="LOGNAV_WORKERS"):
+            default_workers()

@@ -22,7 +22,7 @@ from ..explore.frontier import ExplorationConfig
 from ..io.recording import Recording
 from ..memory.mapping import MappingConfig, bundle_from, observe, train_observations
 from ..memory.query import GoalQuery
-from ..pipeline import record_scene
+from ..pipeline import record_scene, record_scenes
 from ..provenance import provenance, write_json
 from ..scenes.navigability import NavGrid
 from ..scenes.procedural import generate_house
@@ -56,6 +56,8 @@ def run(out_dir="paper_results/bench", houses=HOUSES, variants=VARIANTS, width: 
     encoder = load_encoder()
     mapping = MappingConfig()
     rows = []
+    record_scenes([(generate_house(seed), ExplorationConfig(width=width, height=height), 0) for seed in houses],
+                  cache_dir=cache_dir, progress=progress)  # the missing ones in parallel processes
     for seed in tqdm(houses, desc="field tuning", disable=not progress):
         scene = generate_house(seed)
         folder, _ = record_scene(scene, ExplorationConfig(width=width, height=height), seed=0, cache_dir=cache_dir,

@@ -30,7 +30,9 @@ from tqdm.auto import tqdm
 
 from ..encoders import load_encoder
 from ..eval.runner import RunnerConfig, read_records, run_house, summarize
+from ..explore.frontier import ExplorationConfig
 from ..io.cache import cache_root
+from ..pipeline import record_scenes
 from ..planning.local_planner import LocalPlanner
 from ..provenance import code_digest, imported_files, provenance, write_json
 from ..seeds import DEFAULT_EVAL_HOUSES
@@ -73,6 +75,10 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
     planner = LocalPlanner.load()
     houses = _houses(seeds, n_procthor, home_seeds)
     figures, per_house, all_records, durations = {}, {}, {}, {}
+    # the houses not recorded yet, in parallel processes (run_house then maps and drives one by one)
+    sizes = sorted({(VARIANTS[v].map_width, VARIANTS[v].map_height) for v in variants})
+    record_scenes([(load(), ExplorationConfig(width=w, height=h), 0) for w, h in sizes for _, load in houses],
+                  cache_dir=cache_dir, progress=progress)
     for variant in variants:
         cfg = replace(VARIANTS[variant], episodes_per_task=episodes_per_task)
         key = hashlib.sha256(json.dumps({"config": asdict(cfg), "weights": planner.metadata.get("weights_sha256"),

@@ -53,7 +53,7 @@ from ..memory.mapping import MappingConfig
 from ..memory.mapping import observe as observe_recording
 from ..memory.occupancy import OCCUPIED, OccupancyConfig, OccupancyMap
 from ..memory.topology import build_topology
-from ..pipeline import record_scene
+from ..pipeline import record_scene, record_scenes
 from ..provenance import provenance, write_json
 from ..scenes.model import Scene
 from ..scenes.navigability import NavGrid
@@ -391,6 +391,9 @@ def run(out_dir="paper_results/bench", seeds=None, n_procthor: int | None = None
                          f"got seeds {seeds}, home_seeds {home_seeds}, n_procthor {n_procthor}")
     encoder = load_encoder() if source == "record" else None
     rows, timings = [], []
+    if source == "record":  # the houses not recorded yet, in parallel processes
+        record_scenes([(load(), ExplorationConfig(width=width, height=height), seed)
+                       for _, _, load in _houses(seeds, n_procthor, home_seeds)], cache_dir=cache_dir, progress=progress)
     for set_name, name, load in tqdm(_houses(seeds, n_procthor, home_seeds), desc="topology", disable=not progress):
         scene = load()
         t0 = time.perf_counter()
