@@ -63,12 +63,26 @@ class MappedScene:
     timings: dict = field(default_factory=dict)
 
 
+LOCATION_KEYS = ("source",)
+"""Scene metadata that says where a file was read from (``scene_from_procthor`` puts its path
+there): not content, so not part of any cache key (a house read from another clone is the same house)."""
+
+
+def scene_content(scene) -> dict:
+    """``scene.to_dict()`` without the metadata that only locates its file (:data:`LOCATION_KEYS`)."""
+    data = scene.to_dict()
+    meta = data.get("metadata")
+    if isinstance(meta, dict) and any(k in meta for k in LOCATION_KEYS):
+        data["metadata"] = {k: v for k, v in meta.items() if k not in LOCATION_KEYS}
+    return data
+
+
 def recording_folder(scene, exploration: ExplorationConfig | None = None, seed: int = 0, cache_dir=None) -> Path:
     """Where :func:`record_scene` keeps this house's recording; the content key is in its name."""
     exploration = exploration or ExplorationConfig()
     h = hashlib.sha256(recording_code_digest().encode())
     h.update(inspect.getsource(record_scene).encode())
-    h.update(json.dumps(scene.to_dict(), sort_keys=True).encode())
+    h.update(json.dumps(scene_content(scene), sort_keys=True).encode())
     h.update(json.dumps(asdict(exploration), sort_keys=True, default=str).encode())
     h.update(str(seed).encode())
     return cache_root(cache_dir) / "recordings" / f"{scene.name}-{h.hexdigest()[:16]}"

@@ -145,3 +145,22 @@ def test_workers_from_the_environment(monkeypatch):
         monkeypatch.setenv("LOGNAV_WORKERS", bad)
         with pytest.raises(ValueError, match="LOGNAV_WORKERS"):
             default_workers()
+
+
+def test_a_house_read_from_another_folder_has_the_same_recording_key(tmp_path):
+    import shutil
+    import warnings
+
+    from lognav.pipeline import recording_folder, scene_content
+    from lognav.scenes.procthor import load_procthor, procthor_houses
+
+    original = procthor_houses()[0]
+    copy = tmp_path / "elsewhere" / original.name
+    copy.parent.mkdir()
+    shutil.copy(original, copy)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        a, b = load_procthor(original), load_procthor(copy)
+    assert a.metadata["source"] != b.metadata["source"], "the path is kept for the user"
+    assert "source" not in scene_content(a)["metadata"]
+    assert recording_folder(a, cache_dir=tmp_path) == recording_folder(b, cache_dir=tmp_path)

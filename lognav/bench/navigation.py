@@ -32,7 +32,7 @@ from ..encoders import load_encoder
 from ..eval.runner import RunnerConfig, read_records, run_house, summarize
 from ..explore.frontier import ExplorationConfig
 from ..io.cache import cache_root
-from ..pipeline import record_scenes
+from ..pipeline import record_scenes, scene_content
 from ..planning.local_planner import LocalPlanner
 from ..provenance import code_digest, imported_files, provenance, write_json
 from ..seeds import DEFAULT_EVAL_HOUSES
@@ -134,8 +134,8 @@ def suite_figures(variant: str, records: list[dict]) -> dict:
 
 
 def scene_digest(scene) -> str:
-    """Short sha256 of a scene's content (its JSON form)."""
-    return hashlib.sha256(json.dumps(scene.to_dict(), sort_keys=True, default=str).encode()).hexdigest()[:12]
+    """Short sha256 of a scene's content (its JSON form, not where its file lies)."""
+    return hashlib.sha256(json.dumps(scene_content(scene), sort_keys=True, default=str).encode()).hexdigest()[:12]
 
 
 def _encoder_identity(encoder) -> dict:
