@@ -152,7 +152,7 @@ def observe(scene: Scene, source: str = "record", seed: int = 0, n_poses: int = 
                         n_frames=int(summary["n_frames"]), path_length_m=round(float(summary["path_length_m"]), 2),
                         n_tracks=len(obs.tracks))
         tracks = [(float(t.centroid[0]), float(t.centroid[1]), t.label, t.confidence) for t in obs.tracks]
-        return obs.occupancy, tracks
+        return obs.rooms_occupancy, tracks  # the rooms' map, as the mapping pipeline segments them
     if source == "explore":
 
         result = explore(scene, ExplorationConfig(width=width, height=height), seed=seed, progress=False)

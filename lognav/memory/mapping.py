@@ -38,7 +38,8 @@ from ..sim.camera import backproject_grid
 from .bundle import BundleError, MapBundle, load_bundle
 from .field import FieldConfig, FieldTrainingData, train_field
 from .observations import label_tracks
-from .occupancy import OccupancyConfig, OccupancyMap, recording_occupancy_config
+from .floor import FloorEvidence, FloorEvidenceConfig, rooms_occupancy
+from .occupancy import DEPTH_COLUMNS, OccupancyConfig, OccupancyMap, recording_occupancy_config
 from .topology import build_topology
 
 
@@ -97,6 +98,7 @@ class Observations:
     Attributes
     ----------
     occupancy : OccupancyMap
+        The map the robot planned on.
     tracks : list of lognav.memory.observations.Track
     graph : lognav.memory.topology.TopoGraph
     data : FieldTrainingData
@@ -113,6 +115,9 @@ class Observations:
     track_ids: np.ndarray
     query_points: np.ndarray
     durations: dict
+    rooms_occupancy: object = None
+    """The occupancy the rooms were segmented on: free cells seen to have no floor made unknown
+    (:func:`lognav.memory.floor.rooms_occupancy`)."""
 
 
 @dataclass
@@ -127,6 +132,7 @@ class FramePoints:
     depth : (n,) float32 [m], the z-depth each point was seen at
     track_ids : (n,) int32, the segmenter's mask track of each point (0 = structure)
     crops : dict, track id -> list of (s, s, 3) uint8 crops (an even spread over its views)
+    floor : FloorEvidence, where the floor was looked for and not seen
     """
 
     occupancy: OccupancyMap
@@ -134,17 +140,23 @@ class FramePoints:
     depth: np.ndarray
     track_ids: np.ndarray
     crops: dict
+    floor: FloorEvidence | None = None
 
 
 def integrate_frames(rec, cfg: MappingConfig, progress: bool = True) -> FramePoints:
     """Stage 1: fold every frame's depth into the occupancy; keep its points and mask crops."""
     occupancy = OccupancyMap(cfg.occupancy or recording_occupancy_config(rec))
+    occ_cfg = occupancy.config
+    lo, hi = rec.depth_range
+    floor = FloorEvidence(FloorEvidenceConfig(floor_band=occ_cfg.floor_band, depth_range=(lo, hi - 0.05)))
     pts, depths, tracks_of_pts = [], [], []
     crops: dict = {}
     min_pixels = cfg.min_mask_pixels * rec.width * rec.height / (320 * 240)
     for i in tqdm(range(0, len(rec), cfg.frame_stride), desc="frames", disable=not progress, leave=False):
         frame = rec.frame(i)
         occupancy.integrate(frame.depth, rec.intrinsics, frame.world_T_cam)
+        floor.add(frame.depth, rec.intrinsics, frame.world_T_cam,
+                  occ_cfg.pixel_stride or max(1, frame.depth.shape[1] // DEPTH_COLUMNS))
         p, z, v, u = _backproject(frame.depth, rec.intrinsics, frame.world_T_cam, cfg.point_stride)
         track = frame.masks[v, u] if frame.masks is not None else np.zeros(len(z), np.int32)
         pts.append(p.astype(np.float32)); depths.append(z.astype(np.float32)); tracks_of_pts.append(track.astype(np.int32))
@@ -161,7 +173,8 @@ def integrate_frames(rec, cfg: MappingConfig, progress: bool = True) -> FramePoi
         if len(cs) > cfg.max_crops_per_track:
             keep = np.linspace(0, len(cs) - 1, cfg.max_crops_per_track).round().astype(int)
             crops[t] = [cs[k] for k in keep]
-    return FramePoints(occupancy, np.concatenate(pts), np.concatenate(depths), np.concatenate(tracks_of_pts), crops)
+    return FramePoints(occupancy, np.concatenate(pts), np.concatenate(depths), np.concatenate(tracks_of_pts), crops,
+                       floor)
 
 
 def label_and_graph(frames: FramePoints, encoder):
@@ -176,7 +189,8 @@ def label_and_graph(frames: FramePoints, encoder):
     tracks = label_tracks(frames.crops, track_points, encoder)
     t1 = time.perf_counter()
     observations = [(float(tr.centroid[0]), float(tr.centroid[1]), tr.label, tr.confidence) for tr in tracks]
-    graph = build_topology(frames.occupancy, observations)
+    # rooms without the free space carved over places seen to have no floor (outside an open door)
+    graph = build_topology(rooms_occupancy(frames.occupancy, frames.floor), observations)
     return tracks, graph, {"tracks": t1 - t0, "graph": time.perf_counter() - t1}
 
 
@@ -248,7 +262,8 @@ def observe(recording, encoder=None, config: MappingConfig | None = None, progre
     t1 = time.perf_counter()
     data, track_ids, query_points = field_targets(frames, tracks, graph, encoder, cfg, rng)
     durations["targets"] = time.perf_counter() - t1
-    return Observations(frames.occupancy, tracks, graph, data, track_ids, query_points, durations)
+    return Observations(frames.occupancy, tracks, graph, data, track_ids, query_points, durations,
+                        rooms_occupancy(frames.occupancy, frames.floor))
 
 
 def build_map(recording, encoder=None, config: MappingConfig | None = None, progress: bool = True):

@@ -1,0 +1,131 @@
+"""Floor evidence: where the depth camera looked for the floor and saw none.
+
+A depth pixel whose ray meets the floor plane within the sensor's range must see the floor there,
+unless something nearer blocks it (then it returns that nearer surface). If it returns nothing,
+or a surface beyond the floor plane, there is no floor at that place: the outside seen through an
+open exterior door, a drop. The occupancy map carves free space along each image column up to
+its nearest obstacle (:meth:`lognav.memory.occupancy.OccupancyMap.integrate`), so through an open
+exterior door it also carves the empty outside up to a wall beyond; the rooms are segmented
+without the cells that were seen to have no floor (:func:`rooms_occupancy`).
+
+Usage::
+
+    evidence = FloorEvidence()
+    for frame in frames:
+        evidence.add(frame.depth, intrinsics, frame.world_T_cam, stride)
+    room_map = rooms_occupancy(occupancy, evidence)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .occupancy import OccupancyMap
+
+
+@dataclass(frozen=True)
+class FloorEvidenceConfig:
+    """Which pixels say "no floor here"."""
+
+    floor_z: float = 0.0
+    """Height of the floor plane, world frame [m]."""
+    floor_band: float = 0.08
+    """Points lower than this are floor [m] (as :class:`lognav.memory.occupancy.OccupancyConfig`)."""
+    depth_range: tuple = (0.5, 5.0)
+    """The sensor's valid z-depth range [m]: a floor outside it returns nothing and says nothing."""
+    beyond_margin: float = 0.3
+    """A return this much deeper than the floor plane [m] passed where the floor should be."""
+    min_views: int = 2
+    """Frames that saw no floor at a cell before it counts as having none (one stray frame is not)."""
+    spacing: float = 0.025
+    """Between two neighbouring pixel rows of a column that both saw no floor, the floor between
+    their two places on it is unseen too; it is sampled this finely [m] (far away, one pixel row
+    spans tens of centimetres of floor)."""
+
+
+class FloorEvidence:
+    """Per frame, the world points where the floor was looked for and not seen, and where it was seen.
+
+    Parameters
+    ----------
+    config : FloorEvidenceConfig
+    """
+
+    def __init__(self, config: FloorEvidenceConfig | None = None):
+        self.config = config or FloorEvidenceConfig()
+        self._missing: list[np.ndarray] = []
+        self._seen: list[np.ndarray] = []
+
+    def add(self, depth: np.ndarray, intrinsics: np.ndarray, world_T_cam: np.ndarray, stride: int = 1) -> None:
+        """Fold in one frame.
+
+        Parameters
+        ----------
+        depth : (h, w) float [m], z-depth, 0 = no return
+        intrinsics : (3, 3) float [px]
+        world_T_cam : (4, 4) float
+        stride : int
+            Every ``stride``-th pixel row and column, as the occupancy map samples them.
+        """
+        cfg = self.config
+        stride = max(1, int(stride))
+        v, u = np.mgrid[0:depth.shape[0]:stride, 0:depth.shape[1]:stride]
+        z = depth[v, u]
+        ray_cam = np.stack([(u + 0.5 - intrinsics[0, 2]) / intrinsics[0, 0],
+                            (v + 0.5 - intrinsics[1, 2]) / intrinsics[1, 1], np.ones(u.shape)], axis=-1)
+        ray = ray_cam @ world_T_cam[:3, :3].T  # unit z in the camera frame: the ray parameter is z-depth
+        origin = world_T_cam[:3, 3]
+        down = ray[..., 2] < -1e-6
+        t_floor = np.where(down, (cfg.floor_z - origin[2]) / np.where(down, ray[..., 2], -1.0), np.inf)
+        lo, hi = cfg.depth_range
+        expects_floor = down & (t_floor >= lo) & (t_floor <= hi)
+        missing = expects_floor & ((z <= 0) | (z > t_floor + cfg.beyond_margin))
+        if missing.any():
+            at = origin[:2] + ray[..., :2] * np.where(expects_floor, t_floor, 0.0)[..., None]  # (h', w', 2)
+            both = missing[:-1] & missing[1:]  # vertical neighbours, one column
+            a, b = at[:-1][both], at[1:][both]
+            n = int(min(64, np.ceil(np.linalg.norm(b - a, axis=1).max(initial=0.0) / cfg.spacing) + 1))
+            s = np.linspace(0.0, 1.0, max(n, 2))[None, :, None]
+            between = (a[:, None] + (b - a)[:, None] * s).reshape(-1, 2)
+            self._missing.append(self._bins(np.concatenate([at[missing], between])))
+        valid = z > 0
+        p = origin + ray * z[..., None]
+        seen = valid & (p[..., 2] <= cfg.floor_z + cfg.floor_band)
+        if seen.any():
+            self._seen.append(self._bins(p[seen][:, :2]))
+
+    def _bins(self, xy: np.ndarray) -> np.ndarray:
+        """(k, 2) int32: the distinct ``spacing``-sized bins the points (n, 2) [m] fall in (a frame's
+        few hundred bins, not its thousands of points, are kept)."""
+        return np.unique(np.floor(xy / self.config.spacing).astype(np.int32), axis=0)
+
+    def _count(self, frames: list, occupancy: OccupancyMap) -> np.ndarray:
+        """(rows, cols) int: in how many frames each cell holds at least one of the points."""
+        counts = np.zeros(occupancy.shape, np.int32)
+        if occupancy.origin is None:
+            return counts
+        for bins in frames:
+            cells = occupancy.to_cells((bins + 0.5) * self.config.spacing)
+            cells = np.unique(cells[occupancy.frame.inside(cells)], axis=0)
+            counts[cells[:, 0], cells[:, 1]] += 1
+        return counts
+
+    def no_floor(self, occupancy: OccupancyMap) -> np.ndarray:
+        """(rows, cols) bool on ``occupancy``'s grid: cells seen to have no floor in at least
+        ``min_views`` frames and never seen as floor."""
+        return (self._count(self._missing, occupancy) >= self.config.min_views) & (self._count(self._seen, occupancy) == 0)
+
+
+def rooms_occupancy(occupancy: OccupancyMap, evidence: FloorEvidence | None) -> OccupancyMap:
+    """The occupancy the rooms are segmented on: ``occupancy`` with the free cells that were seen
+    to have no floor made unknown (its obstacle hits unchanged). The map the robot plans on stays
+    ``occupancy`` itself."""
+    if evidence is None or occupancy.origin is None:
+        return occupancy
+    free_count = np.where(evidence.no_floor(occupancy), 0, occupancy.free_count)
+    return OccupancyMap.from_arrays(occupancy.origin, occupancy.hits, free_count, occupancy.config, occupancy.overhead)
+
+
+__all__ = ["FloorEvidence", "FloorEvidenceConfig", "rooms_occupancy"]
