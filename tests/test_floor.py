@@ -81,3 +81,18 @@ def test_a_floor_beyond_the_sensor_range_says_nothing():
         ev.add(blind, K, world_T_cam)
     assert not ev.no_floor(occ).any()
     assert rooms_occupancy(occ, None) is occ
+
+
+def test_a_column_that_returns_nothing_says_nothing():
+    # a wall nearer than the sensor's minimum depth returns nothing at all, like the empty outside;
+    # only a column that saw something beyond the floor's place tells that the floor is missing
+    depth, K, world_T_cam = _doorway_view()
+    cols = np.nonzero((depth == 0).sum(0) > depth.shape[0] // 3)[0]
+    too_near = depth.copy()
+    too_near[:, cols] = 0.0
+    occ = OccupancyMap(OccupancyConfig(min_hits=1))
+    ev = FloorEvidence()
+    for _ in range(3):
+        occ.integrate(depth, K, world_T_cam)
+        ev.add(too_near, K, world_T_cam)
+    assert len(cols) and not ev.no_floor(occ).any()

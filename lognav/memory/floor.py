@@ -81,7 +81,14 @@ class FloorEvidence:
         t_floor = np.where(down, (cfg.floor_z - origin[2]) / np.where(down, ray[..., 2], -1.0), np.inf)
         lo, hi = cfg.depth_range
         expects_floor = down & (t_floor >= lo) & (t_floor <= hi)
-        missing = expects_floor & ((z <= 0) | (z > t_floor + cfg.beyond_margin))
+        # only up to what the column itself saw beyond: a column with nothing valid (a wall nearer
+        # than the sensor's minimum depth returns nothing too) says nothing about the floor
+        valid = z > 0
+        p = origin + ray * z[..., None]
+        horizontal = np.linalg.norm(p[..., :2] - origin[:2], axis=-1)
+        seen_beyond = np.where(valid, horizontal, -np.inf).max(axis=0)  # (w',) per column [m]
+        floor_at = np.linalg.norm(ray[..., :2], axis=-1) * np.where(expects_floor, t_floor, 0.0)
+        missing = expects_floor & ((z <= 0) | (z > t_floor + cfg.beyond_margin)) & (floor_at < seen_beyond[None, :])
         if missing.any():
             at = origin[:2] + ray[..., :2] * np.where(expects_floor, t_floor, 0.0)[..., None]  # (h', w', 2)
             both = missing[:-1] & missing[1:]  # vertical neighbours, one column
@@ -90,8 +97,6 @@ class FloorEvidence:
             s = np.linspace(0.0, 1.0, max(n, 2))[None, :, None]
             between = (a[:, None] + (b - a)[:, None] * s).reshape(-1, 2)
             self._missing.append(self._bins(np.concatenate([at[missing], between])))
-        valid = z > 0
-        p = origin + ray * z[..., None]
         seen = valid & (p[..., 2] <= cfg.floor_z + cfg.floor_band)
         if seen.any():
             self._seen.append(self._bins(p[seen][:, :2]))
