@@ -20,6 +20,7 @@ from .explore.config import ExplorationConfig
 from .memory.alternatives import AlternativesConfig
 from .memory.field import FieldConfig
 from .memory.mapping import MappingConfig
+from .memory.floor import FloorEvidenceConfig
 from .memory.occupancy import OccupancyConfig
 from .memory.query import QueryConfig
 from .memory.rooms import RoomSegConfig
@@ -79,6 +80,7 @@ DEFAULTS = {
     "camera": CameraConfig(),
     "exploration": ExplorationConfig(),
     "occupancy": OccupancyConfig(),
+    "floor_evidence": FloorEvidenceConfig(),
     "room_segmentation": RoomSegConfig(),
     "topology": TopologyConfig(),
     "mapping": MappingConfig(),
@@ -93,7 +95,8 @@ DEFAULTS = {
 another (``MappingConfig.field`` is a :class:`FieldConfig`, ``MappingConfig.occupancy`` an
 :class:`OccupancyConfig` or None for the recording's own)."""
 
-CONFIG_TYPES = (Embodiment, AgentConfig, HouseConfig, HomeConfig, CameraConfig, ExplorationConfig, OccupancyConfig, RoomSegConfig,
+CONFIG_TYPES = (Embodiment, AgentConfig, HouseConfig, HomeConfig, CameraConfig, ExplorationConfig, OccupancyConfig,
+                FloorEvidenceConfig, RoomSegConfig,
                 TopologyConfig, MappingConfig, FieldConfig, QueryConfig, AlternativesConfig, CropConfig, TowerConfig, TrainConfig,
                 GlobalPlanConfig, LocalPlannerConfig, LocalTrainConfig, ClassicalPlannerConfig, ExecutorConfig,
                 AgentLoopConfig, RunnerConfig, PhysicsConfig)
