@@ -30,7 +30,7 @@ import numpy as np
 from .explore.frontier import ExplorationConfig, explore
 from .io.atomic import atomic_write_text
 from .io.cache import cache_root
-from .memory.mapping import MappingConfig, cached_map
+from .memory.mapping import MappingConfig, cached_map, map_cache_path
 from .provenance import recording_code_digest
 
 
@@ -103,12 +103,40 @@ def default_workers() -> int:
     return workers
 
 
+def _one_torch_thread() -> None:
+    """Initializer of a worker process: the processes share the cores, so one torch thread each."""
+    import torch
+
+    torch.set_num_threads(1)
+
+
+def in_processes(fn, jobs, workers: int, desc: str, progress: bool = True) -> list:
+    """``fn(*job)`` for every job, ``workers`` spawned processes at a time (each its own
+    interpreter, one torch thread each); the results in the order of ``jobs``.
+
+    ``fn`` and the jobs must pickle (a module-level function, scenes, configs). A job that raises
+    raises here, after the jobs already running have finished (their results are cached by ``fn``
+    where it caches, so a rerun resumes).
+    """
+    from tqdm.auto import tqdm
+
+    jobs = list(jobs)
+    results: list = [None] * len(jobs)
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
+                             initializer=_one_torch_thread) as pool:
+        futures = {pool.submit(fn, *job): i for i, job in enumerate(jobs)}
+        for future in tqdm(as_completed(futures), total=len(futures), desc=f"{desc} ({workers} processes)",
+                           disable=not progress):
+            results[futures[future]] = future.result()
+    return results
+
+
 def record_scenes(jobs, workers: int | None = None, cache_dir=None, progress: bool = True) -> list[tuple[Path, dict]]:
     """:func:`record_scene` for many houses, the ones not cached yet ``workers`` at a time.
 
     Exploration runs on one core (numpy and the ray caster), so houses are recorded in parallel
-    processes (spawned, each its own interpreter); a recording does not depend on which process
-    made it, so the result is the same as one by one.
+    processes (:func:`in_processes`); a recording does not depend on which process made it, so the
+    result is the same as one by one.
 
     Parameters
     ----------
@@ -131,14 +159,69 @@ def record_scenes(jobs, workers: int | None = None, cache_dir=None, progress: bo
             todo.setdefault(folder, (scene, exploration, seed))
     workers = min(default_workers() if workers is None else int(workers), len(todo))
     if workers > 1:
-        from tqdm.auto import tqdm
-
-        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-            futures = [pool.submit(record_scene, *job, root, False) for job in todo.values()]
-            for future in tqdm(as_completed(futures), total=len(futures), desc=f"recording houses ({workers} processes)",
-                               disable=not progress):
-                future.result()
+        in_processes(record_scene, [(*job, root, False) for job in todo.values()], workers, "recording houses",
+                     progress)
     return [record_scene(scene, exploration, seed, root, progress) for scene, exploration, seed in jobs]
+
+
+def _registered_name(encoder):
+    """The name a worker process loads ``encoder`` by (None: the default); TypeError for an
+    encoder object that is not the registered one of its name (a process could not load it)."""
+    from .encoders.protocol import _LOADED
+
+    if encoder is None or isinstance(encoder, str):
+        return encoder
+    if _LOADED.get(getattr(encoder, "name", None)) is encoder:
+        return encoder.name
+    raise TypeError(f"encoder {getattr(encoder, 'name', encoder)!r} is not a registered encoder, so a worker "
+                    "process cannot load it (register it with lognav.encoders.register_encoder)")
+
+
+def _build_map_job(scene, exploration, mapping, encoder_name, seed, root) -> str:
+    return str(map_scene(scene, exploration, mapping, encoder_name, seed, root, progress=False).bundle_path)
+
+
+def map_scenes(jobs, encoder=None, workers: int | None = None, cache_dir=None, progress: bool = True) -> list[MappedScene]:
+    """:func:`map_scene` for many houses: the missing recordings (:func:`record_scenes`), then the
+    maps not cached yet, ``workers`` at a time in processes of one torch thread each.
+
+    A map is the same whichever process built it (the field trains on one torch thread wherever it
+    runs: :func:`lognav.memory.field.train_field`), so the result is the same as one by one.
+
+    Parameters
+    ----------
+    jobs : iterable of (Scene, ExplorationConfig or None, MappingConfig or None, int seed)
+    encoder : Encoder or name, optional
+        A registered encoder (an unregistered one maps in this process only: ``workers=1``).
+    workers : int, optional
+        Processes (default :func:`default_workers`); 1 maps in this process.
+    cache_dir : path, optional
+
+    Returns
+    -------
+    list of MappedScene, in the order of ``jobs``
+    """
+    jobs = [(scene, exploration or ExplorationConfig(), mapping or MappingConfig(), int(seed))
+            for scene, exploration, mapping, seed in jobs]
+    root = cache_root(cache_dir).resolve()
+    workers = default_workers() if workers is None else int(workers)
+    recordings = record_scenes([(scene, exploration, seed) for scene, exploration, _, seed in jobs], workers, root,
+                               progress=False)
+    todo = {}
+    for job, (folder, _) in zip(jobs, recordings):
+        path = map_cache_path(folder, encoder, job[2], root / "maps")
+        if not path.exists():
+            todo.setdefault(path, job)
+    workers = min(workers, len(todo))
+    try:
+        name = _registered_name(encoder)
+    except TypeError:
+        workers = 1  # an encoder object of the caller's own: it maps here
+    if workers > 1:
+        in_processes(_build_map_job, [(scene, exploration, mapping, name, seed, root)
+                                      for scene, exploration, mapping, seed in todo.values()],
+                     workers, "building maps", progress)
+    return [map_scene(scene, exploration, mapping, encoder, seed, root, progress) for scene, exploration, mapping, seed in jobs]
 
 
 def record_scene(scene, exploration: ExplorationConfig | None = None, seed: int = 0, cache_dir=None,

@@ -136,6 +136,42 @@ def test_houses_recorded_in_parallel_processes_are_the_ones_recorded_one_by_one(
     assert len(list((tmp_path / "a" / "recordings").iterdir())) == 2
 
 
+def test_maps_built_in_parallel_processes_are_the_ones_built_here_on_any_thread_count(tmp_path):
+    import hashlib
+
+    import torch
+
+    from lognav.explore.frontier import ExplorationConfig
+    from lognav.encoders import load_encoder
+    from lognav.pipeline import _registered_name, map_scenes
+    from lognav.scenes.procedural import generate_house
+
+    def weights(mapped):
+        h = hashlib.sha256()
+        for _, v in sorted(mapped.bundle.field.state_dict().items()):
+            h.update(v.detach().numpy().tobytes())
+        return h.hexdigest()
+
+    houses = [generate_house(10_001, n_rooms=2), generate_house(10_002, n_rooms=2)]
+    mapping = MappingConfig(field=FIELD_CONFIGS["tiny"])
+    jobs = [(h, ExplorationConfig(width=80, height=60), mapping, 0) for h in houses]
+    parallel = map_scenes(jobs, workers=2, cache_dir=tmp_path / "a", progress=False)  # one torch thread each
+    threads = torch.get_num_threads()
+    torch.set_num_threads(2)
+    try:
+        serial = map_scenes(jobs, workers=1, cache_dir=tmp_path / "b", progress=False)
+    finally:
+        torch.set_num_threads(threads)
+    assert torch.get_num_threads() == threads
+    for a, b in zip(parallel, serial):
+        assert a.scene_name == b.scene_name and a.bundle_path.name == b.bundle_path.name
+        assert weights(a) == weights(b)
+        assert a.bundle.graph == b.bundle.graph
+    assert _registered_name(None) is None and _registered_name(load_encoder()) == load_encoder().name
+    with pytest.raises(TypeError, match="registered encoder"):  # map_scenes maps with it in this process
+        _registered_name(HistogramEncoder())
+
+
 def test_workers_from_the_environment(monkeypatch):
     from lognav.pipeline import default_workers
 

@@ -16,13 +16,15 @@ from pathlib import Path
 import numpy as np
 
 from ..configs import FIELD_CONFIGS, get
+from ..determinism import torch_threads
 from ..encoders import load_encoder
 from ..eval.localization import evaluate_localization
 from ..explore.frontier import ExplorationConfig
+from ..io.cache import cache_root
 from ..io.recording import Recording
 from ..memory.mapping import MappingConfig, bundle_from, observe, train_observations
 from ..memory.query import GoalQuery
-from ..pipeline import record_scene, record_scenes
+from ..pipeline import default_workers, in_processes, record_scene, record_scenes
 from ..provenance import provenance, write_json
 from ..scenes.navigability import NavGrid
 from ..scenes.procedural import generate_house
@@ -33,6 +35,29 @@ HOUSES = (9000, 9001)
 VARIANTS = ("default", "uniform_sampling", "grid_lr_1e-3", "uniform_grid_lr_1e-3")
 """Entries of :data:`lognav.configs.FIELD_CONFIGS` compared."""
 TASKS = ("objectnav", "instancenav_text", "instancenav_image")
+
+
+def _tune_house(seed: int, configs: dict, width: int, height: int, cache_dir, progress: bool = False) -> list[dict]:
+    """Train every field config on one TUNE house's observations and score its goals; one row per config."""
+    encoder = load_encoder()
+    mapping = MappingConfig()
+    scene = generate_house(seed)
+    folder, _ = record_scene(scene, ExplorationConfig(width=width, height=height), seed=0, cache_dir=cache_dir,
+                             progress=progress)
+    rows = []
+    with torch_threads(1):  # as build_map trains (lognav.determinism)
+        obs = observe(folder, encoder, mapping, progress=progress)
+        grid = NavGrid(scene)
+        for name, cfg in configs.items():
+            t0 = time.perf_counter()
+            field, log = train_observations(obs, cfg, progress=progress)
+            seconds = time.perf_counter() - t0
+            query = GoalQuery(bundle_from(obs, field, Recording(folder), encoder, mapping, {}, log), encoder)
+            result = evaluate_localization(scene, query, grid, seed=seed)
+            rows.append({"house": scene.name, "variant": name, "train_s": round(seconds, 1), "steps": log["steps"],
+                         **{f"{t}_correct": sum(r["correct"] for r in result[t]["records"]) for t in TASKS},
+                         **{f"{t}_goals": result[t]["n"] for t in TASKS}})
+    return rows
 
 
 def run(out_dir="paper_results/bench", houses=HOUSES, variants=VARIANTS, width: int = 320, height: int = 240,
@@ -48,31 +73,19 @@ def run(out_dir="paper_results/bench", houses=HOUSES, variants=VARIANTS, width: 
 
     from tqdm import tqdm
 
-
     if not all(h in TUNE_HOUSE_SEEDS for h in houses):
         raise ValueError(f"field tuning takes tuning houses only ({TUNE_HOUSE_SEEDS}), got {list(houses)}")
     configs = {name: get(FIELD_CONFIGS, name) for name in variants}
     t_start = time.perf_counter()
-    encoder = load_encoder()
-    mapping = MappingConfig()
-    rows = []
     record_scenes([(generate_house(seed), ExplorationConfig(width=width, height=height), 0) for seed in houses],
                   cache_dir=cache_dir, progress=progress)  # the missing ones in parallel processes
-    for seed in tqdm(houses, desc="field tuning", disable=not progress):
-        scene = generate_house(seed)
-        folder, _ = record_scene(scene, ExplorationConfig(width=width, height=height), seed=0, cache_dir=cache_dir,
-                                 progress=progress)
-        obs = observe(folder, encoder, mapping, progress=progress)
-        grid = NavGrid(scene)
-        for name, cfg in configs.items():
-            t0 = time.perf_counter()
-            field, log = train_observations(obs, cfg, progress=progress)
-            seconds = time.perf_counter() - t0
-            query = GoalQuery(bundle_from(obs, field, Recording(folder), encoder, mapping, {}, log), encoder)
-            result = evaluate_localization(scene, query, grid, seed=seed)
-            rows.append({"house": scene.name, "variant": name, "train_s": round(seconds, 1), "steps": log["steps"],
-                         **{f"{t}_correct": sum(r["correct"] for r in result[t]["records"]) for t in TASKS},
-                         **{f"{t}_goals": result[t]["n"] for t in TASKS}})
+    jobs = [(seed, configs, width, height, cache_root(cache_dir).resolve()) for seed in houses]
+    workers = min(default_workers(), len(jobs))
+    if workers > 1:  # houses in parallel processes (every run on one torch thread: the same rows)
+        per_house = in_processes(_tune_house, jobs, workers, "field tuning", progress)
+    else:
+        per_house = [_tune_house(*job, progress=progress) for job in tqdm(jobs, desc="field tuning", disable=not progress)]
+    rows = [row for house_rows in per_house for row in house_rows]
     figures = {}
     for name in configs:
         sel = [r for r in rows if r["variant"] == name]

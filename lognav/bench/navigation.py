@@ -32,7 +32,7 @@ from ..encoders import load_encoder
 from ..eval.runner import RunnerConfig, read_records, run_house, summarize
 from ..explore.frontier import ExplorationConfig
 from ..io.cache import cache_root
-from ..pipeline import record_scenes, scene_content
+from ..pipeline import default_workers, in_processes, record_scenes, scene_content
 from ..planning.local_planner import LocalPlanner
 from ..provenance import code_digest, imported_files, provenance, write_json
 from ..seeds import DEFAULT_EVAL_HOUSES
@@ -75,25 +75,31 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
     planner = LocalPlanner.load()
     houses = _houses(seeds, n_procthor, home_seeds)
     figures, per_house, all_records, durations = {}, {}, {}, {}
-    # the houses not recorded yet, in parallel processes (run_house then maps and drives one by one)
+    # the houses not recorded yet, in parallel processes (then each house maps and drives in a process of its own)
     sizes = sorted({(VARIANTS[v].map_width, VARIANTS[v].map_height) for v in variants})
-    record_scenes([(load(), ExplorationConfig(width=w, height=h), 0) for w, h in sizes for _, load in houses],
+    scenes = [(name, load()) for name, load in houses]
+    record_scenes([(scene, ExplorationConfig(width=w, height=h), 0) for w, h in sizes for _, scene in scenes],
                   cache_dir=cache_dir, progress=progress)
+    root = cache_root(cache_dir).resolve()
+    workers = min(default_workers(), len(scenes))
     for variant in variants:
         cfg = replace(VARIANTS[variant], episodes_per_task=episodes_per_task)
         key = hashlib.sha256(json.dumps({"config": asdict(cfg), "weights": planner.metadata.get("weights_sha256"),
                                          "code": _navigation_digest(), "mapping_code": code_digest(),
                                          "encoder": _encoder_identity(encoder)},
                                         sort_keys=True, default=str).encode()).hexdigest()[:16]
-        folder = cache_root(cache_dir) / "navigation" / f"{variant}-{key}"
+        folder = root / "navigation" / f"{variant}-{key}"
+        # keyed by the scene's content too: a generator change re-draws a house under its old name
+        jobs = [(scene, folder / f"{name}-{scene_digest(scene)}.jsonl", cfg, root) for name, scene in scenes]
         t0 = time.perf_counter()
+        if workers > 1:  # houses in parallel processes: a house's records do not depend on where it ran
+            per_scene = in_processes(_run_house_job, jobs, workers, f"navigation ({variant})", progress)
+        else:
+            per_scene = [run_house(scene, path, cfg, encoder=encoder, planner=planner if cfg.planner == "learned" else None,
+                                   cache_dir=root, progress=progress)
+                         for scene, path, *_ in tqdm(jobs, desc=f"navigation ({variant})", disable=not progress)]
         records = []
-        for name, load in tqdm(houses, desc=f"navigation ({variant})", disable=not progress):
-            scene = load()
-            # keyed by the scene's content too: a generator change re-draws a house under its old name
-            path = folder / f"{name}-{scene_digest(scene)}.jsonl"
-            recs = run_house(scene, path, cfg, encoder=encoder, planner=planner if cfg.planner == "learned" else None,
-                             cache_dir=cache_dir, progress=progress)
+        for (name, _), recs in zip(scenes, per_scene):
             for r in recs:
                 r["house"] = name  # the suite's name (a ProcTHOR scene is named by its file: house_3)
             per_house.setdefault(variant, {})[name] = summarize(recs)
@@ -112,6 +118,13 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
                                         durations={**durations, "total": round(time.perf_counter() - t_start, 1)})}
     write_json(Path(out_dir) / output, payload)
     return figures
+
+
+def _run_house_job(scene, records_path, cfg: RunnerConfig, cache_dir) -> list[dict]:
+    """:func:`lognav.eval.runner.run_house` in a worker process, with the package's encoder and planner."""
+    planner = LocalPlanner.load() if cfg.planner == "learned" else None
+    return run_house(scene, records_path, cfg, encoder=load_encoder(), planner=planner, cache_dir=cache_dir,
+                     progress=False)
 
 
 def suite_figures(variant: str, records: list[dict]) -> dict:

@@ -34,9 +34,9 @@ import time
 from pathlib import Path
 
 import numpy as np
-import torch
 from tqdm.auto import tqdm
 
+from ..determinism import torch_threads
 from ..embodiment import EMBODIMENT
 from ..grid import wrap_angle
 from ..planning.classical import ClassicalPlanner
@@ -157,10 +157,8 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_per_house: i
     t_start = time.perf_counter()
     learned = LocalPlanner.load()
     cfg = learned.config
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
     records = []
-    try:
+    with torch_threads(1):
         for house in tqdm(seeds, desc="planner bench houses"):
             scene = generate_house(int(house))
             grid = NavGrid(scene)
@@ -182,8 +180,6 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_per_house: i
                         rec[name]["driven"] = drive_closed_loop(planner, camera, grid, pose,
                                                                 robot_to_world(goal, pose[:2], pose[2])[0])
                 records.append(rec)
-    finally:
-        torch.set_num_threads(threads)
     figures = {"n_problems": len(records)}
     for name in ("learned", "astar"):
         rs = [r[name] for r in records]

@@ -29,7 +29,7 @@ from ..eval.localization import choose_threshold, evaluate_localization
 from ..explore.frontier import ExplorationConfig
 from ..memory.mapping import MappingConfig, _config_dict
 from ..memory.query import GoalQuery, QueryConfig
-from ..pipeline import map_scene, record_scenes
+from ..pipeline import map_scene, map_scenes
 from ..provenance import provenance, write_json
 from ..scenes.navigability import NavGrid
 from ..seeds import DEFAULT_EVAL_HOUSES, TUNE_HOUSE_SEEDS
@@ -82,11 +82,12 @@ def run(out_dir="paper_results/bench", houses=None, width: int = 320, height: in
     field_logs = {}
     scenes = house_suites(houses, n_procthor if split == "eval" else 0)
     set_of = {}
-    # the houses not recorded yet, in parallel processes (the maps are then built one by one)
-    record_scenes([(load(), ExplorationConfig(width=width, height=height), 0) for *_, load in scenes],
-                  cache_dir=cache_dir, progress=progress)
-    for set_name, _, seed, load in tqdm(scenes, desc=f"query bench ({split})", disable=not progress):
-        scene = load()
+    loaded = [load() for *_, load in scenes]
+    # the houses not recorded or mapped yet, in parallel processes; then each is loaded and queried here
+    map_scenes([(scene, ExplorationConfig(width=width, height=height), mapping, 0) for scene in loaded],
+               encoder=encoder, cache_dir=cache_dir, progress=progress)
+    for (set_name, _, seed, _), scene in tqdm(list(zip(scenes, loaded)), desc=f"query bench ({split})",
+                                              disable=not progress):
         set_of[scene.name] = set_name
         mapped = map_scene(scene, ExplorationConfig(width=width, height=height), mapping, encoder=encoder, seed=0,
                            cache_dir=cache_dir, progress=progress)

@@ -60,12 +60,13 @@ class SentenceBertText:
         """
         texts = [str(t) for t in texts]
         with _lock:
-            todo = sorted({t for t in texts if t not in self._cache})
-            if todo:
-                emb = sentence_model().encode(todo, batch_size=64, convert_to_numpy=True,
+            # one text per forward pass: batched with others, a text is padded to their length and
+            # its embedding's last bits depend on what else this process encoded before (measured:
+            # the same house mapped first or second in a process trained different fields)
+            for t in sorted({t for t in texts if t not in self._cache}):
+                emb = sentence_model().encode([t], batch_size=1, convert_to_numpy=True,
                                               normalize_embeddings=True, show_progress_bar=False)
-                for t, e in zip(todo, np.asarray(emb, np.float32)):
-                    self._cache[t] = e
+                self._cache[t] = np.asarray(emb, np.float32)[0]
             if not texts:
                 return np.zeros((0, self.dim), np.float32)
             return np.stack([self._cache[t] for t in texts]).astype(np.float32)

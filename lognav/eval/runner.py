@@ -33,6 +33,7 @@ from tqdm.auto import tqdm
 
 from ..agent.backends import RulesBackend
 from ..agent.loop import AgentLoopConfig, Instruction, NavigationAgent
+from ..determinism import torch_threads
 from ..encoders.crops import crop_instance
 from ..explore.config import ExplorationConfig
 from ..memory.query import GoalQuery
@@ -181,14 +182,15 @@ def run_house(scene, records_path, config: RunnerConfig | None = None, encoder=N
     agent = NavigationAgent(env, graph, mapped.bundle.occupancy, query=query, planner=planner,
                             backend=backend or RulesBackend(), config=AgentLoopConfig(),
                             executor=ExecutorConfig(planner=cfg.planner))
-    for task in cfg.tasks:
-        episodes = make_episodes(scene, task, cfg.episodes_per_task, cfg.episode_seed, grid=grid)
-        for ep in tqdm(episodes.episodes, desc=f"{scene.name} {task}", leave=False, disable=not progress):
-            if ep.episode_id in done:
-                continue
-            instruction = _instruction(ep, scene, grid, geometry, cfg.oracle, goal_camera)
-            result = agent.run(instruction, Pose2D(*ep.start))
-            _append(records_path, score_episode(ep, result, env, scene, geometry, ring))
+    with torch_threads(1):  # the same records on any core count (lognav.determinism)
+        for task in cfg.tasks:
+            episodes = make_episodes(scene, task, cfg.episodes_per_task, cfg.episode_seed, grid=grid)
+            for ep in tqdm(episodes.episodes, desc=f"{scene.name} {task}", leave=False, disable=not progress):
+                if ep.episode_id in done:
+                    continue
+                instruction = _instruction(ep, scene, grid, geometry, cfg.oracle, goal_camera)
+                result = agent.run(instruction, Pose2D(*ep.start))
+                _append(records_path, score_episode(ep, result, env, scene, geometry, ring))
     return [r for r in read_records(records_path)]
 
 

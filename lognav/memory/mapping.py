@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from ..determinism import torch_threads
 from ..encoders import load_encoder
 from ..encoders.crops import crop_instance
 from ..grid import GridFrame
@@ -283,8 +284,9 @@ def build_map(recording, encoder=None, config: MappingConfig | None = None, prog
     rec = recording if isinstance(recording, Recording) else Recording(recording)
     encoder = load_encoder(encoder)
     t0 = time.perf_counter()
-    obs = observe(rec, encoder, cfg, progress)
-    field_net, field_log = train_observations(obs, cfg.field, progress)
+    with torch_threads(1):  # the same map on any core count (lognav.determinism)
+        obs = observe(rec, encoder, cfg, progress)
+        field_net, field_log = train_observations(obs, cfg.field, progress)
     durations = dict(obs.durations, field=field_log["seconds"], total=time.perf_counter() - t0)
     return bundle_from(obs, field_net, rec, encoder, cfg, durations, field_log)
 
@@ -346,17 +348,12 @@ def recording_digest(folder) -> str:
     return h.hexdigest()
 
 
-def cached_map(recording_folder, encoder=None, config: MappingConfig | None = None, cache_dir=None,
-               progress: bool = True):
-    """:func:`build_map`, reusing a bundle built before from the same content.
+def map_cache_path(recording_folder, encoder=None, config: MappingConfig | None = None, cache_dir=None) -> Path:
+    """Where :func:`cached_map` keeps the bundle of this recording, config and encoder.
 
     The key hashes the recording's files, the mapping config, the encoder name and its weights
     file (if it has one) and the core library's source (:func:`lognav.provenance.code_digest`),
     so any change rebuilds.
-
-    Returns
-    -------
-    (MapBundle, Path of the cached bundle)
     """
     cfg = config or MappingConfig()
     encoder = load_encoder(encoder)
@@ -368,7 +365,20 @@ def cached_map(recording_folder, encoder=None, config: MappingConfig | None = No
     if weights and Path(weights).exists():
         h.update(Path(weights).read_bytes())
     folder = Path(cache_dir) if cache_dir else cache_dir_of("maps")
-    path = folder / f"{h.hexdigest()[:24]}.lognav-map"
+    return folder / f"{h.hexdigest()[:24]}.lognav-map"
+
+
+def cached_map(recording_folder, encoder=None, config: MappingConfig | None = None, cache_dir=None,
+               progress: bool = True):
+    """:func:`build_map`, reusing a bundle built before from the same content (:func:`map_cache_path`).
+
+    Returns
+    -------
+    (MapBundle, Path of the cached bundle)
+    """
+    cfg = config or MappingConfig()
+    encoder = load_encoder(encoder)
+    path = map_cache_path(recording_folder, encoder, cfg, cache_dir)
     if path.exists():
         try:
             return load_bundle(path), path

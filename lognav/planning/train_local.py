@@ -49,6 +49,7 @@ from scipy import ndimage
 from skimage.graph import MCP_Geometric
 from tqdm.auto import tqdm
 
+from ..determinism import torch_threads
 from ..embodiment import EMBODIMENT
 from ..io.atomic import atomic_write_text
 from ..memory.occupancy import FREE, OccupancyConfig, OccupancyMap
@@ -261,10 +262,8 @@ def train_local_planner(config: LocalTrainConfig | None = None, planner: LocalPl
     cfg = config or LocalTrainConfig()
     pcfg = planner or LocalPlannerConfig()
     torch.manual_seed(cfg.seed)
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)  # one thread: the same weights on every rerun
     t0 = time.perf_counter()
-    try:
+    with torch_threads(1):  # one thread: the same weights on every rerun and machine
         train = build_dataset(list(TRAIN_HOUSE_SEEDS[:cfg.train_houses]), cfg, pcfg, "planner data (train houses)")
         tune = build_dataset(list(TUNE_HOUSE_SEEDS[:cfg.tune_houses]), replace(cfg, samples_per_house=80), pcfg,
                              "planner data (tune houses)")
@@ -302,8 +301,6 @@ def train_local_planner(config: LocalTrainConfig | None = None, planner: LocalPl
                 best, best_state = vloss.item(), {k: v.clone() for k, v in net.state_dict().items()}
         net.load_state_dict(best_state)
         net.eval()
-    finally:
-        torch.set_num_threads(threads)
     digest = hashlib.sha256(b"".join(v.numpy().tobytes() for v in net.state_dict().values())).hexdigest()
     log = {"config": asdict(cfg), "planner": asdict(pcfg), "n_train": int(len(train["goal"])),
            "n_tune": int(len(tune["goal"])), "train_houses": list(TRAIN_HOUSE_SEEDS[:cfg.train_houses]),

@@ -1,0 +1,30 @@
+"""Results that do not depend on the machine's core count.
+
+torch splits a CPU kernel's work by its thread count, and float sums taken in another order differ
+in their last bits, which training then grows: a field trained on two threads is not the field
+trained on one (measured on a 4-room house: different weights from the same recording). On two
+cores one thread was also the faster (field 135 s against 160 s), the batches being small. So
+whatever feeds a cache or a table (maps, episodes, the local planner's training and benchmarks)
+runs under :func:`torch_threads`, and work split over cores runs one such process per core
+(:func:`lognav.pipeline.in_processes`).
+"""
+
+from __future__ import annotations
+
+from contextlib import contextmanager
+
+
+@contextmanager
+def torch_threads(n: int = 1):
+    """Run the block with ``n`` torch intra-op threads, restoring the previous count after."""
+    import torch
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(int(n))
+    try:
+        yield
+    finally:
+        torch.set_num_threads(before)
+
+
+__all__ = ["torch_threads"]
