@@ -198,8 +198,13 @@ def _train(args) -> int:
 
 
 def _paper(args) -> int:
-    from .paper import paper_steps, run_paper, select_steps, step_states
+    from .paper import paper_steps, run_paper, select_steps, step_states, write_results_summary
 
+    if args.results:
+        path = write_results_summary(args.out_dir)
+        print(path.read_text(), end="")
+        print(f"-> {path}")
+        return 0
     if args.list:
         steps = select_steps(paper_steps(args.quick), args.only)
         rows = step_states(out_dir=args.out_dir, quick=args.quick, steps=steps)
@@ -243,6 +248,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="run and compare only these steps (e.g. `--only topology query 00_scenes`)")
     p.add_argument("--list", action="store_true",
                    help="list the steps, whether each is up to date and how long it took last; run nothing")
+    p.add_argument("--results", action="store_true",
+                   help="write paper_results/results.md, each benchmark's headline figures with the commit and machine "
+                        "that produced them, from the results as they are; run nothing")
     p.set_defaults(func=_paper)
 
     from .bench import BENCHMARKS

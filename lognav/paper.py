@@ -247,6 +247,55 @@ def report_markdown(report: dict, machine: str) -> str:
     return "\n".join(lines) + "\n"
 
 
+def results_summary(out_dir="paper_results", steps: list[Step] | None = None) -> str:
+    """Markdown of every benchmark's headline figures as its JSON under ``out_dir`` holds them, each
+    with the commit, machine, date and duration of the run that wrote it (its provenance).
+
+    Written by every full ``lognav paper`` run and by ``lognav paper --results`` (which runs
+    nothing) to ``paper_results/results.md``: the one place that says which figure came from which
+    code, read off the results themselves, never typed.
+    """
+    out_dir = Path(out_dir)
+    steps = steps if steps is not None else paper_steps()
+    lines = ["# Results: the headline figures of each benchmark", "",
+             "Generated from `paper_results/bench/*.json` (`lognav paper --results`); each row's commit, machine and "
+             "date are those of the run that wrote the file. A `-dirty` commit or an `at write` commit means the "
+             "tree was not clean or changed during the run. Timings depend on the machine and on what else ran.", "",
+             "| benchmark | commit | machine | created | minutes | headline figures |", "|---|---|---|---|---|---|"]
+    for step in steps:
+        if not step.name.startswith("bench "):
+            continue
+        try:
+            data = json.loads((out_dir / step.outputs[0]).read_text())
+        except (OSError, json.JSONDecodeError):
+            lines.append(f"| {step.name[6:]} | - | - | - | - | not run (no `{step.outputs[0]}`) |")
+            continue
+        prov = data.get("provenance") or {}
+        commit = str(prov.get("git_commit") or "-")
+        short = commit[:7] + ("-dirty" if commit.endswith("-dirty") else "")
+        if prov.get("git_commit_at_write"):
+            short += f" (at write {str(prov['git_commit_at_write'])[:7]})"
+        machine_info = prov.get("machine") or {}
+        machine = f"{machine_info.get('architecture', '-')}, {machine_info.get('cpus', '-')} cpus"
+        total = lookup(prov, "durations_s.total")
+        minutes = f"{float(total) / 60:.1f}" if isinstance(total, (int, float)) else "-"
+        figures = []
+        for fig in step.headline:
+            value = lookup(data, fig.key)
+            label = fig.key.split(".")[-1] + (" (timing)" if fig.timing else "")
+            figures.append(f"{label} {_fmt(value)}")
+        lines.append(f"| {step.name[6:]} | {short} | {machine} | {str(prov.get('created', '-'))[:10]} | {minutes} | "
+                     + "; ".join(figures) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def write_results_summary(out_dir="paper_results", steps: list[Step] | None = None) -> Path:
+    """Write :func:`results_summary` to ``out_dir/results.md`` (atomically)."""
+    path = Path(out_dir) / "results.md"
+    atomic_write_text(path, results_summary(out_dir, steps))
+    return path
+
+
 # ---------------------------------------------------------------------------------------------
 # The run
 # ---------------------------------------------------------------------------------------------
@@ -372,6 +421,7 @@ def run_paper(out_dir="paper_results", quick: bool = False, force: bool = False,
             report["not_compared"] = [s.name for s in all_steps if s not in steps]
         write_json(out_dir / "reproduction.json", {**report, "provenance": provenance({"quick": quick})})
         atomic_write_text(out_dir / "reproduction.md", report_markdown(report, machine))
+        write_results_summary(out_dir, all_steps)
     write_json(out_dir / "paper_run.json", {"summary": summary, "reproduction": report.get("verdict"),
                                             "provenance": provenance({"quick": quick, "force": force,
                                                                       "only": [s.name for s in steps] if only else None},

@@ -46,6 +46,9 @@ def test_paper_list_and_only(tmp_path, capsys):
     assert not (tmp_path / "paper_run.json").exists(), "--list runs nothing"
     assert main(["paper", "--out-dir", str(tmp_path), "--only", "rendr"]) == 2
     assert "no paper step named 'rendr'" in capsys.readouterr().err
+    assert main(["paper", "--results", "--out-dir", str(tmp_path)]) == 0  # runs nothing, reads what is there
+    assert "| navigation | - | - | - | - | not run (no `bench/navigation.json`) |" in capsys.readouterr().out
+    assert (tmp_path / "results.md").exists() and not (tmp_path / "paper_run.json").exists()
 
 
 def test_query_a_missing_or_corrupt_map_says_so(tmp_path, capsys):

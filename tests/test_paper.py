@@ -15,6 +15,7 @@ from lognav.paper import (
     lookup,
     paper_steps,
     reproduction_report,
+    results_summary,
     run_paper,
     select_steps,
     step_key,
@@ -116,6 +117,18 @@ def test_reproduction_report_compares_with_the_committed_run(folders):
     # the same values again: reproduced
     rec2 = Recorder({"a": 0.5, "b": 0.7, "c": 0.9})
     assert _run(rec2, "abc", folders, force=True)["reproduction"]["verdict"] == "reproduced"
+
+
+def test_results_summary_reads_each_figure_and_its_provenance_off_the_results(folders):
+    out, cache, ref = folders
+    rec = Recorder({"a": 0.5, "b": 0.25})
+    _run(rec, "ab", folders)
+    md = (out / "results.md").read_text()  # written by every run
+    rows = {line.split(" | ")[0]: line for line in md.splitlines() if line.startswith("| a ") or line.startswith("| b ")}
+    assert "rate 0.5; fps (timing) 10" in rows["| a"] and "rate 0.25" in rows["| b"]
+    assert rows["| a"].split(" | ")[1] == "abc"  # the commit the result's provenance names
+    (out / "bench" / "b.json").unlink()
+    assert "| b | - | - | - | - | not run (no `bench/b.json`) |" in results_summary(out, [rec.step(n) for n in "ab"])
 
 
 def test_only_runs_and_compares_the_named_steps(folders):

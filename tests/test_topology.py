@@ -1,5 +1,6 @@
 """Topometric graph: regions, entrances, edges, JSON, queries, room types and the benchmark scoring."""
 
+import json
 import time
 
 import networkx as nx
@@ -312,6 +313,21 @@ def test_benchmark_runs_and_writes_its_figures(tmp_path):
     assert set(tuned["targets_met"]) == {"rooms (merged) P/R >= 0.9, procedural", "doors P/R >= 0.9, procedural"}
     with pytest.raises(ValueError, match="tuning seeds only"):
         run(out_dir=tmp_path, seeds=[10000], home_seeds=(), source="scan", split="tune")
+
+
+def test_benchmark_houses_in_parallel_processes_score_as_one_by_one(tmp_path, monkeypatch):
+    from lognav.bench.topology import run
+
+    def rows(workers):
+        monkeypatch.setenv("LOGNAV_WORKERS", str(workers))
+        run(out_dir=tmp_path / str(workers), seeds=list(TUNE_HOUSE_SEEDS[:2]), n_procthor=0, home_seeds=(),
+            source="scan", n_poses=20, width=160, height=120, progress=False)
+        houses = json.loads((tmp_path / str(workers) / "topology.json").read_text())["houses"]
+        return [{k: v for k, v in h.items() if not k.endswith("_s")} for h in houses]
+
+    parallel, serial = rows(2), rows(1)
+    assert [h["house"] for h in parallel] == [f"procedural_{s}" for s in TUNE_HOUSE_SEEDS[:2]]
+    assert parallel == serial
 
 
 def test_region_typing_accuracy_counts_each_type_of_a_merged_room():

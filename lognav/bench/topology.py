@@ -49,11 +49,12 @@ from ..eval.matching import (
     precision_recall,
 )
 from ..explore.frontier import ExplorationConfig, explore
+from ..io.cache import cache_root
 from ..memory.mapping import MappingConfig
 from ..memory.mapping import observe as observe_recording
 from ..memory.occupancy import OCCUPIED, OccupancyConfig, OccupancyMap
 from ..memory.topology import build_topology
-from ..pipeline import record_scene, record_scenes
+from ..pipeline import default_workers, in_processes, record_scene, record_scenes
 from ..provenance import provenance, write_json
 from ..scenes.model import Scene
 from ..scenes.navigability import NavGrid
@@ -329,6 +330,42 @@ def _houses(seeds, n_procthor: int, home_seeds=()) -> list:
     return [(h.suite, h.name, h.load) for h in house_suites(seeds, n_procthor, home_seeds)]
 
 
+def _topology_house(set_name: str, name: str, scene: Scene, source: str, seed: int, n_poses: int, width: int,
+                    height: int, graphs_dir, cache_dir) -> tuple[dict, float]:
+    """Observe one house, extract its graph and score it: ``(row, seconds of the extraction)``."""
+    encoder = load_encoder() if source == "record" else None
+    t0 = time.perf_counter()
+    info: dict = {}
+    occ, tracks = observe(scene, source, seed=seed, n_poses=n_poses, width=width, height=height, info=info,
+                          encoder=encoder, cache_dir=cache_dir)
+    t_observe = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    graph = build_topology(occ)  # shape-only room types (no object observations)
+    t_extract = time.perf_counter() - t0
+    row = {"set": set_name, "house": name, "n_gt_rooms_as_given": len(scene.rooms),
+           "observe_s": round(t_observe, 2), "extract_s": round(t_extract, 3), "observation": info}
+    row.update(score_house(graph, scene, occ.shape, occ.origin, occ.resolution))
+    row["no_objects_n_type_correct"] = row["merged_n_type_correct"]
+    graph.assign_room_types(oracle_objects(scene, occ))
+    row["oracle_n_type_correct"] = score_house(graph, scene, occ.shape, occ.origin, occ.resolution)["merged_n_type_correct"]
+    oracle_pairs = row.pop("type_pairs")
+    headline_pairs = oracle_pairs
+    if tracks is not None:
+        graph.assign_room_types(tracks)
+        typed = score_house(graph, scene, occ.shape, occ.origin, occ.resolution)
+        row["image_tower_n_type_correct"] = typed["merged_n_type_correct"]
+        headline_pairs = typed["type_pairs"]
+    # the headline typing: the image tower's where it ran, else the oracle's
+    row["merged_n_type_correct"] = row.get("image_tower_n_type_correct", row["oracle_n_type_correct"])
+    row["type_pairs"] = headline_pairs
+    if graphs_dir is not None:
+        graph.metadata.update(house=name, source=source,
+                              room_types_from="image-tower tracks" if tracks is not None else
+                              "ORACLE: ground-truth categories of the objects the map observed")
+        graph.to_json(Path(graphs_dir) / f"{name}.json")
+    return row, t_extract
+
+
 def run(out_dir="paper_results/bench", seeds=None, n_procthor: int | None = None, home_seeds=None,
         source: str = "record",
         seed: int = 0, n_poses: int = 150, width: int = 320, height: int = 240, graphs_dir=None,
@@ -389,44 +426,20 @@ def run(out_dir="paper_results/bench", seeds=None, n_procthor: int | None = None
     if tune and (n_procthor or not all(s in TUNE_HOUSE_SEEDS for s in (*seeds, *home_seeds))):
         raise ValueError(f"split='tune' takes tuning seeds only ({TUNE_HOUSE_SEEDS}) and no ProcTHOR houses, "
                          f"got seeds {seeds}, home_seeds {home_seeds}, n_procthor {n_procthor}")
-    encoder = load_encoder() if source == "record" else None
-    rows, timings = [], []
+    houses = [(set_name, name, load()) for set_name, name, load in _houses(seeds, n_procthor, home_seeds)]
+    root = cache_root(cache_dir).resolve()
     if source == "record":  # the houses not recorded yet, in parallel processes
-        record_scenes([(load(), ExplorationConfig(width=width, height=height), seed)
-                       for _, _, load in _houses(seeds, n_procthor, home_seeds)], cache_dir=cache_dir, progress=progress)
-    for set_name, name, load in tqdm(_houses(seeds, n_procthor, home_seeds), desc="topology", disable=not progress):
-        scene = load()
-        t0 = time.perf_counter()
-        info: dict = {}
-        occ, tracks = observe(scene, source, seed=seed, n_poses=n_poses, width=width, height=height, info=info,
-                              encoder=encoder, cache_dir=cache_dir)
-        t_observe = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        graph = build_topology(occ)  # shape-only room types (no object observations)
-        t_extract = time.perf_counter() - t0
-        timings.append(t_extract)
-        row = {"set": set_name, "house": name, "n_gt_rooms_as_given": len(scene.rooms),
-               "observe_s": round(t_observe, 2), "extract_s": round(t_extract, 3), "observation": info}
-        row.update(score_house(graph, scene, occ.shape, occ.origin, occ.resolution))
-        row["no_objects_n_type_correct"] = row["merged_n_type_correct"]
-        graph.assign_room_types(oracle_objects(scene, occ))
-        row["oracle_n_type_correct"] = score_house(graph, scene, occ.shape, occ.origin, occ.resolution)["merged_n_type_correct"]
-        oracle_pairs = row.pop("type_pairs")
-        headline_pairs = oracle_pairs
-        if tracks is not None:
-            graph.assign_room_types(tracks)
-            typed = score_house(graph, scene, occ.shape, occ.origin, occ.resolution)
-            row["image_tower_n_type_correct"] = typed["merged_n_type_correct"]
-            headline_pairs = typed["type_pairs"]
-        # the headline typing: the image tower's where it ran, else the oracle's
-        row["merged_n_type_correct"] = row.get("image_tower_n_type_correct", row["oracle_n_type_correct"])
-        row["type_pairs"] = headline_pairs
-        rows.append(row)
-        if graphs_dir is not None:
-            graph.metadata.update(house=name, source=source,
-                                  room_types_from="image-tower tracks" if tracks is not None else
-                                  "ORACLE: ground-truth categories of the objects the map observed")
-            graph.to_json(Path(graphs_dir) / f"{name}.json")
+        record_scenes([(scene, ExplorationConfig(width=width, height=height), seed) for *_, scene in houses],
+                      cache_dir=root, progress=progress)
+    jobs = [(set_name, name, scene, source, seed, n_poses, width, height, graphs_dir, root)
+            for set_name, name, scene in houses]
+    workers = min(default_workers(), len(jobs))
+    if workers > 1:  # then observed and scored in parallel processes (a row does not depend on where it ran)
+        results = in_processes(_topology_house, jobs, workers, "topology", progress)
+    else:
+        results = [_topology_house(*job) for job in tqdm(jobs, desc="topology", disable=not progress)]
+    rows = [row for row, _ in results]
+    timings = [t for _, t in results]
     figures = {}
     typings = ["image_tower", "oracle", "no_objects"] if source == "record" else ["oracle", "no_objects"]
     names = {"image_tower": "", "oracle": "_oracle_objects", "no_objects": "_no_objects"}

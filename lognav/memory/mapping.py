@@ -256,13 +256,14 @@ def observe(recording, encoder=None, config: MappingConfig | None = None, progre
     encoder = load_encoder(encoder)
     rng = np.random.default_rng(cfg.field.seed)
     t0 = time.perf_counter()
-    frames = integrate_frames(rec, cfg, progress)
-    durations = {"frames": time.perf_counter() - t0}
-    tracks, graph, stage_seconds = label_and_graph(frames, encoder)
-    durations.update(stage_seconds)
-    t1 = time.perf_counter()
-    data, track_ids, query_points = field_targets(frames, tracks, graph, encoder, cfg, rng)
-    durations["targets"] = time.perf_counter() - t1
+    with torch_threads(1):  # the same observations on any core count (lognav.determinism)
+        frames = integrate_frames(rec, cfg, progress)
+        durations = {"frames": time.perf_counter() - t0}
+        tracks, graph, stage_seconds = label_and_graph(frames, encoder)
+        durations.update(stage_seconds)
+        t1 = time.perf_counter()
+        data, track_ids, query_points = field_targets(frames, tracks, graph, encoder, cfg, rng)
+        durations["targets"] = time.perf_counter() - t1
     return Observations(frames.occupancy, tracks, graph, data, track_ids, query_points, durations,
                         rooms_occupancy(frames.occupancy, frames.floor))
 
@@ -284,9 +285,8 @@ def build_map(recording, encoder=None, config: MappingConfig | None = None, prog
     rec = recording if isinstance(recording, Recording) else Recording(recording)
     encoder = load_encoder(encoder)
     t0 = time.perf_counter()
-    with torch_threads(1):  # the same map on any core count (lognav.determinism)
-        obs = observe(rec, encoder, cfg, progress)
-        field_net, field_log = train_observations(obs, cfg.field, progress)
+    obs = observe(rec, encoder, cfg, progress)
+    field_net, field_log = train_observations(obs, cfg.field, progress)
     durations = dict(obs.durations, field=field_log["seconds"], total=time.perf_counter() - t0)
     return bundle_from(obs, field_net, rec, encoder, cfg, durations, field_log)
 
@@ -297,7 +297,8 @@ def train_observations(obs: Observations, config: FieldConfig, progress: bool = 
 
     # the heads live in the encoder's space (384-d for Sentence-BERT, 512-d for CLIP ViT-B/32)
     field_cfg = replace(config, embedding_dim=int(obs.data.targets["semantic"].shape[1]))
-    return train_field(obs.data, field_cfg, progress=progress)
+    with torch_threads(1):  # the same field on any core count (lognav.determinism)
+        return train_field(obs.data, field_cfg, progress=progress)
 
 
 def bundle_from(obs: Observations, field_net, rec, encoder, cfg: MappingConfig, durations: dict, field_log: dict):
