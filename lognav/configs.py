@@ -64,6 +64,14 @@ TOWER_TRAINING_CONFIGS = {
 }
 """Image-tower training variants."""
 
+LOCAL_PLANNER_CONFIGS = {
+    "default": LocalPlannerConfig(),
+    # goals nearer than training's 1 m planned as 1 m ones and cut (TUNE houses: reached 0.9125 -> 0.9175)
+    "near_goal_rule": replace(LocalPlannerConfig(), min_goal_distance=1.0),
+}
+"""Local planner inference variants (the shipped weights' shape; set on a loaded planner with
+``planner.net.config = replace(planner.config, min_goal_distance=...)``)."""
+
 DEFAULTS = {
     "embodiment": EMBODIMENT,
     "global_plan": GlobalPlanConfig(),

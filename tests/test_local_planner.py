@@ -62,6 +62,23 @@ def test_shipped_weights_plan_fast_and_fear_a_wall():
     assert open_room.keypoints.shape == (planner.config.n_keypoints, 2)
 
 
+def test_a_goal_nearer_than_training_is_planned_as_a_farther_one_and_cut_there():
+    planner = LocalPlanner.load()
+    assert planner.config.min_goal_distance == 0.0  # off by default (as iPlanner)
+    scene = box_room_scene(width=6.0, depth=4.0)
+    depth = Camera(scene, CameraConfig(width=160, height=120)).render(camera_pose(1.0, 2.0, 0.0)).depth
+    goal = np.array([0.5, 0.2])
+    as_given = planner.plan(depth, goal)
+    planner.net.config = replace(planner.config, min_goal_distance=1.0)
+    try:
+        near = planner.plan(depth, goal)
+    finally:
+        planner.net.config = replace(planner.config, min_goal_distance=0.0)
+    assert np.allclose(near.path[-1], goal) and np.allclose(near.goal, goal)
+    assert np.linalg.norm(near.path, axis=1).max() <= 1.0 + 1e-6  # never past the farther goal it asked for
+    assert not np.allclose(near.keypoints, as_given.keypoints)  # the network was asked another goal
+
+
 def test_missing_or_foreign_weights_say_what_to_do(tmp_path):
     with pytest.raises(PlannerWeightsError, match="lognav train planner"):
         LocalPlanner.load(tmp_path / "nope.pt")

@@ -56,6 +56,14 @@ class LocalPlannerConfig:
     """Keypoints of the local path (iPlanner: 5)."""
     max_goal_distance: float = 4.0
     """A goal farther than this is pulled in along its direction before planning [m]."""
+    min_goal_distance: float = 0.0
+    """0 (the default, as iPlanner): every goal is planned as given. Set to the nearest goal of
+    training (1.0, :class:`~lognav.planning.train_local.LocalTrainConfig` ``goal_range``) [m], a
+    nearer goal is planned as one that far on its bearing and the path is cut where it passes
+    nearest the real goal, then ended there: nearer goals are outside what the network saw, and it
+    can loop in place before them. Measured on TUNE houses 9006-9013 (400 problems, driven in
+    closed loop as ``lognav bench planner`` does): reached 0.9125 -> 0.9175, collision-free 0.935 ->
+    0.9375. Not the default yet: the navigation tables were made without it."""
     spacing: float = 0.1
     """Spacing of the dense path [m] (iPlanner: 0.1 m)."""
     channels: tuple = (16, 32, 48, 64)
@@ -224,10 +232,17 @@ class LocalPlanner:
         t0 = time.perf_counter()
         cfg = self.config
         goal = clamp_goal(goal_robot, cfg.max_goal_distance)
+        dist = float(np.linalg.norm(goal))
+        near = 1e-6 < dist < cfg.min_goal_distance
+        asked = goal * (cfg.min_goal_distance / dist) if near else goal
         d = torch.from_numpy(normalise_depth(depth, cfg))[None, None]
-        kp, fear = self.net(d, torch.tensor(goal, dtype=torch.float32)[None])
+        kp, fear = self.net(d, torch.tensor(asked, dtype=torch.float32)[None])
         kp = kp[0].numpy().astype(float)
-        return LocalPlan(kp, densify(kp, cfg.spacing), float(torch.sigmoid(fear[0])), goal, time.perf_counter() - t0)
+        path = densify(kp, cfg.spacing)
+        if near:  # a goal nearer than any in training: the farther one's path, up to where it passes the goal
+            nearest = int(np.argmin(np.linalg.norm(path - goal, axis=1)))
+            path = np.vstack([path[:nearest + 1], goal])
+        return LocalPlan(kp, path, float(torch.sigmoid(fear[0])), goal, time.perf_counter() - t0)
 
 
 def robot_to_world(points_robot, pose_xy, yaw: float) -> np.ndarray:
