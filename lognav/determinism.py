@@ -2,9 +2,9 @@
 
 torch splits a CPU kernel's work by its thread count, and float sums taken in another order differ
 in their last bits, which training then grows: a field trained on two threads is not the field
-trained on one (measured on a 4-room house: different weights from the same recording). On two
-cores one thread was also the faster (field 135 s against 160 s), the batches being small. So
-whatever feeds a cache or a table (maps, episodes, the local planner's training and benchmarks)
+trained on one (measured on a 4-room house: different weights from the same recording). One
+thread is slower for one map (an EVAL house's field: about 180 s against 103 s on two), so work
+split by house runs one single-threaded process per core instead. Whatever feeds a cache or a table (maps, episodes, the local planner's training and benchmarks)
 runs under :func:`torch_threads`, and work split over cores runs one such process per core
 (:func:`lognav.pipeline.in_processes`).
 """
