@@ -110,9 +110,10 @@ def _one_torch_thread() -> None:
     torch.set_num_threads(1)
 
 
-def in_processes(fn, jobs, workers: int, desc: str, progress: bool = True) -> list:
+def in_processes(fn, jobs, workers: int | None = None, desc: str = "", progress: bool = True) -> list:
     """``fn(*job)`` for every job, ``workers`` spawned processes at a time (each its own
-    interpreter, one torch thread each); the results in the order of ``jobs``.
+    interpreter, one torch thread each; default :func:`default_workers`, never more than the
+    jobs); with one worker, in this process. The results come in the order of ``jobs``.
 
     ``fn`` and the jobs must pickle (a module-level function, scenes, configs). A job that raises
     raises here, after the jobs already running have finished (their results are cached by ``fn``
@@ -121,6 +122,9 @@ def in_processes(fn, jobs, workers: int, desc: str, progress: bool = True) -> li
     from tqdm.auto import tqdm
 
     jobs = list(jobs)
+    workers = min(default_workers() if workers is None else int(workers), len(jobs))
+    if workers <= 1:
+        return [fn(*job) for job in tqdm(jobs, desc=desc, disable=not progress or not jobs)]
     results: list = [None] * len(jobs)
     with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
                              initializer=_one_torch_thread) as pool:
@@ -157,8 +161,7 @@ def record_scenes(jobs, workers: int | None = None, cache_dir=None, progress: bo
         folder = recording_folder(scene, exploration, seed, root)
         if not (folder / "exploration_summary.json").exists():
             todo.setdefault(folder, (scene, exploration, seed))
-    workers = min(default_workers() if workers is None else int(workers), len(todo))
-    if workers > 1:
+    if (default_workers() if workers is None else int(workers)) > 1:  # one by one, the loop below records
         in_processes(record_scene, [(*job, root, False) for job in todo.values()], workers, "recording houses",
                      progress)
     return [record_scene(scene, exploration, seed, root, progress) for scene, exploration, seed in jobs]

@@ -24,7 +24,7 @@ from ..io.cache import cache_root
 from ..io.recording import Recording
 from ..memory.mapping import MappingConfig, bundle_from, observe, train_observations
 from ..memory.query import GoalQuery
-from ..pipeline import default_workers, in_processes, record_scene, record_scenes
+from ..pipeline import in_processes, record_scene, record_scenes
 from ..provenance import provenance, write_json
 from ..scenes.navigability import NavGrid
 from ..scenes.procedural import generate_house
@@ -37,20 +37,20 @@ VARIANTS = ("default", "uniform_sampling", "grid_lr_1e-3", "uniform_grid_lr_1e-3
 TASKS = ("objectnav", "instancenav_text", "instancenav_image")
 
 
-def _tune_house(seed: int, configs: dict, width: int, height: int, cache_dir, progress: bool = False) -> list[dict]:
+def _tune_house(seed: int, configs: dict, width: int, height: int, cache_dir) -> list[dict]:
     """Train every field config on one TUNE house's observations and score its goals; one row per config."""
     encoder = load_encoder()
     mapping = MappingConfig()
     scene = generate_house(seed)
     folder, _ = record_scene(scene, ExplorationConfig(width=width, height=height), seed=0, cache_dir=cache_dir,
-                             progress=progress)
+                             progress=False)
     rows = []
     with torch_threads(1):  # as build_map trains (lognav.determinism)
-        obs = observe(folder, encoder, mapping, progress=progress)
+        obs = observe(folder, encoder, mapping, progress=False)
         grid = NavGrid(scene)
         for name, cfg in configs.items():
             t0 = time.perf_counter()
-            field, log = train_observations(obs, cfg, progress=progress)
+            field, log = train_observations(obs, cfg, progress=False)
             seconds = time.perf_counter() - t0
             query = GoalQuery(bundle_from(obs, field, Recording(folder), encoder, mapping, {}, log), encoder)
             result = evaluate_localization(scene, query, grid, seed=seed)
@@ -71,7 +71,6 @@ def run(out_dir="paper_results/bench", houses=HOUSES, variants=VARIANTS, width: 
     """
     from dataclasses import asdict
 
-    from tqdm import tqdm
 
     if not all(h in TUNE_HOUSE_SEEDS for h in houses):
         raise ValueError(f"field tuning takes tuning houses only ({TUNE_HOUSE_SEEDS}), got {list(houses)}")
@@ -80,11 +79,8 @@ def run(out_dir="paper_results/bench", houses=HOUSES, variants=VARIANTS, width: 
     record_scenes([(generate_house(seed), ExplorationConfig(width=width, height=height), 0) for seed in houses],
                   cache_dir=cache_dir, progress=progress)  # the missing ones in parallel processes
     jobs = [(seed, configs, width, height, cache_root(cache_dir).resolve()) for seed in houses]
-    workers = min(default_workers(), len(jobs))
-    if workers > 1:  # houses in parallel processes (every run on one torch thread: the same rows)
-        per_house = in_processes(_tune_house, jobs, workers, "field tuning", progress)
-    else:
-        per_house = [_tune_house(*job, progress=progress) for job in tqdm(jobs, desc="field tuning", disable=not progress)]
+    # houses in parallel processes (every run on one torch thread: the same rows)
+    per_house = in_processes(_tune_house, jobs, desc="field tuning", progress=progress)
     rows = [row for house_rows in per_house for row in house_rows]
     figures = {}
     for name in configs:

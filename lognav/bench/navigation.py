@@ -26,13 +26,12 @@ import time
 from dataclasses import asdict, replace
 from pathlib import Path
 
-from tqdm.auto import tqdm
 
 from ..encoders import load_encoder
 from ..eval.runner import RunnerConfig, read_records, run_house, summarize
 from ..explore.frontier import ExplorationConfig
 from ..io.cache import cache_root
-from ..pipeline import default_workers, in_processes, record_scenes, scene_content
+from ..pipeline import in_processes, record_scenes, scene_content
 from ..planning.local_planner import LocalPlanner
 from ..provenance import code_digest, imported_files, provenance, write_json
 from ..seeds import DEFAULT_EVAL_HOUSES
@@ -81,7 +80,6 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
     record_scenes([(scene, ExplorationConfig(width=w, height=h), 0) for w, h in sizes for _, scene in scenes],
                   cache_dir=cache_dir, progress=progress)
     root = cache_root(cache_dir).resolve()
-    workers = min(default_workers(), len(scenes))
     for variant in variants:
         cfg = replace(VARIANTS[variant], episodes_per_task=episodes_per_task)
         key = hashlib.sha256(json.dumps({"config": asdict(cfg), "weights": planner.metadata.get("weights_sha256"),
@@ -92,12 +90,8 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_procthor: in
         # keyed by the scene's content too: a generator change re-draws a house under its old name
         jobs = [(scene, folder / f"{name}-{scene_digest(scene)}.jsonl", cfg, root) for name, scene in scenes]
         t0 = time.perf_counter()
-        if workers > 1:  # houses in parallel processes: a house's records do not depend on where it ran
-            per_scene = in_processes(_run_house_job, jobs, workers, f"navigation ({variant})", progress)
-        else:
-            per_scene = [run_house(scene, path, cfg, encoder=encoder, planner=planner if cfg.planner == "learned" else None,
-                                   cache_dir=root, progress=progress)
-                         for scene, path, *_ in tqdm(jobs, desc=f"navigation ({variant})", disable=not progress)]
+        # houses in parallel processes: a house's records do not depend on where it ran
+        per_scene = in_processes(_run_house_job, jobs, desc=f"navigation ({variant})", progress=progress)
         records = []
         for (name, _), recs in zip(scenes, per_scene):
             for r in recs:

@@ -54,7 +54,7 @@ from ..memory.mapping import MappingConfig
 from ..memory.mapping import observe as observe_recording
 from ..memory.occupancy import OCCUPIED, OccupancyConfig, OccupancyMap
 from ..memory.topology import build_topology
-from ..pipeline import default_workers, in_processes, record_scene, record_scenes
+from ..pipeline import in_processes, record_scene, record_scenes
 from ..provenance import provenance, write_json
 from ..scenes.model import Scene
 from ..scenes.navigability import NavGrid
@@ -411,7 +411,6 @@ def run(out_dir="paper_results/bench", seeds=None, n_procthor: int | None = None
     dict
         The flat figures written (``<set>_room_precision`` ... see the module docstring).
     """
-    from tqdm import tqdm
 
 
     t_start = time.perf_counter()
@@ -433,11 +432,8 @@ def run(out_dir="paper_results/bench", seeds=None, n_procthor: int | None = None
                       cache_dir=root, progress=progress)
     jobs = [(set_name, name, scene, source, seed, n_poses, width, height, graphs_dir, root)
             for set_name, name, scene in houses]
-    workers = min(default_workers(), len(jobs))
-    if workers > 1:  # then observed and scored in parallel processes (a row does not depend on where it ran)
-        results = in_processes(_topology_house, jobs, workers, "topology", progress)
-    else:
-        results = [_topology_house(*job) for job in tqdm(jobs, desc="topology", disable=not progress)]
+    # then observed and scored in parallel processes (a row does not depend on where it ran)
+    results = in_processes(_topology_house, jobs, desc="topology", progress=progress)
     rows = [row for row, _ in results]
     timings = [t for _, t in results]
     figures = {}
