@@ -69,8 +69,8 @@ LOCAL_PLANNER_CONFIGS = {
     # goals nearer than training's 1 m planned as 1 m ones and cut (TUNE houses: reached 0.9125 -> 0.9175)
     "near_goal_rule": replace(LocalPlannerConfig(), min_goal_distance=1.0),
 }
-"""Local planner inference variants (the shipped weights' shape; set on a loaded planner with
-``planner.net.config = replace(planner.config, min_goal_distance=...)``)."""
+"""Local planner inference variants (the shipped weights' shape; apply one to a loaded planner
+with ``planner.with_inference(min_goal_distance=...)``)."""
 
 DEFAULTS = {
     "embodiment": EMBODIMENT,

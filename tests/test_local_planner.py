@@ -8,6 +8,7 @@ import torch
 from conftest import box_room_scene
 
 from lognav.embodiment import EMBODIMENT
+from lognav.errors import UsageError
 from lognav.planning.classical import ClassicalPlanner
 from lognav.planning.local_planner import (
     LocalPlanner,
@@ -69,14 +70,18 @@ def test_a_goal_nearer_than_training_is_planned_as_a_farther_one_and_cut_there()
     depth = Camera(scene, CameraConfig(width=160, height=120)).render(camera_pose(1.0, 2.0, 0.0)).depth
     goal = np.array([0.5, 0.2])
     as_given = planner.plan(depth, goal)
-    planner.net.config = replace(planner.config, min_goal_distance=1.0)
-    try:
-        near = planner.plan(depth, goal)
-    finally:
-        planner.net.config = replace(planner.config, min_goal_distance=0.0)
+    near = planner.with_inference(min_goal_distance=1.0).plan(depth, goal)
+    assert planner.config.min_goal_distance == 0.0  # the loaded planner is left as it was
     assert np.allclose(near.path[-1], goal) and np.allclose(near.goal, goal)
     assert np.linalg.norm(near.path, axis=1).max() <= 1.0 + 1e-6  # never past the farther goal it asked for
     assert not np.allclose(near.keypoints, as_given.keypoints)  # the network was asked another goal
+
+
+def test_with_inference_refuses_fields_that_fix_the_weights_shape():
+    planner = LocalPlanner.load()
+    with pytest.raises(UsageError, match="n_keypoints.*lognav train planner"):
+        planner.with_inference(n_keypoints=8)
+    assert planner.with_inference(spacing=0.05).net.keypoints is planner.net.keypoints  # same weights
 
 
 def test_missing_or_foreign_weights_say_what_to_do(tmp_path):

@@ -14,9 +14,9 @@ import time
 from pathlib import Path
 
 import numpy as np
-import torch
 
 from ..agent.loop import Instruction, NavigationAgent
+from ..determinism import torch_threads
 from ..encoders import load_encoder
 from ..eval.episodes import make_episodes
 from ..explore.config import ExplorationConfig
@@ -47,7 +47,6 @@ def run(out_dir="paper_results/bench", seed: int = DEFAULT_EVAL_HOUSES[0], n_epi
     """Measure and write ``loop.json``."""
     t_start = time.perf_counter()
     affinity = os.sched_getaffinity(0)
-    threads = torch.get_num_threads()
     scene = generate_house(seed)
     encoder = load_encoder()
     mapped = map_scene(scene, ExplorationConfig(width=320, height=240), encoder=encoder, seed=0, progress=False)
@@ -56,31 +55,30 @@ def run(out_dir="paper_results/bench", seed: int = DEFAULT_EVAL_HOUSES[0], n_epi
     grid = NavGrid(scene)
     episodes = make_episodes(scene, "objectnav", n_episodes, EPISODE_SEED, grid=grid)
     os.sched_setaffinity(0, {min(affinity)})
-    torch.set_num_threads(1)
     try:
-        env = Env(scene, CameraConfig(width=width, height=height), grid=grid)
-        agent = NavigationAgent(env, graph, mapped.bundle.occupancy, planner=planner)
-        step_s, poses = [], []
-        for ep in episodes.episodes:
-            obj = min(ep.goal_instance_ids, key=lambda i: np.linalg.norm(scene.object(i).position[:2] - ep.start[:2]))
-            agent.run(Instruction(p_end=tuple(scene.object(obj).position)), Pose2D(*ep.start))
-            step_s += agent.last_step_seconds
-            poses += [tuple(p["pose"]) for p in agent.last_local_paths]
-        camera = Camera(scene, CameraConfig(width=width, height=height))
-        frames = [camera.render(camera_pose(*p)) for p in poses[:100]]
-        occ = live_map(mapped.bundle.occupancy)
-        goal = np.array([2.0, 0.5])
-        figures = {
-            "render_ms": _median_ms(lambda p: camera.render(camera_pose(*p)), poses[:100]),
-            "map_update_ms": _median_ms(lambda f: occ.integrate(f.depth, f.intrinsics, f.world_T_cam), frames),
-            "learned_planner_ms": _median_ms(lambda f: planner.plan(f.depth, goal), frames),
-            "executor_step_ms": float(np.median(step_s) * 1e3) if step_s else float("nan"),
-            "executor_step_p90_ms": float(np.percentile(step_s, 90) * 1e3) if step_s else float("nan"),
-            "n_steps": len(step_s),
-        }
+        with torch_threads(1):
+            env = Env(scene, CameraConfig(width=width, height=height), grid=grid)
+            agent = NavigationAgent(env, graph, mapped.bundle.occupancy, planner=planner)
+            step_s, poses = [], []
+            for ep in episodes.episodes:
+                obj = min(ep.goal_instance_ids, key=lambda i: np.linalg.norm(scene.object(i).position[:2] - ep.start[:2]))
+                agent.run(Instruction(p_end=tuple(scene.object(obj).position)), Pose2D(*ep.start))
+                step_s += agent.last_step_seconds
+                poses += [tuple(p["pose"]) for p in agent.last_local_paths]
+            camera = Camera(scene, CameraConfig(width=width, height=height))
+            frames = [camera.render(camera_pose(*p)) for p in poses[:100]]
+            occ = live_map(mapped.bundle.occupancy)
+            goal = np.array([2.0, 0.5])
+            figures = {
+                "render_ms": _median_ms(lambda p: camera.render(camera_pose(*p)), poses[:100]),
+                "map_update_ms": _median_ms(lambda f: occ.integrate(f.depth, f.intrinsics, f.world_T_cam), frames),
+                "learned_planner_ms": _median_ms(lambda f: planner.plan(f.depth, goal), frames),
+                "executor_step_ms": float(np.median(step_s) * 1e3) if step_s else float("nan"),
+                "executor_step_p90_ms": float(np.percentile(step_s, 90) * 1e3) if step_s else float("nan"),
+                "n_steps": len(step_s),
+            }
     finally:
         os.sched_setaffinity(0, affinity)
-        torch.set_num_threads(threads)
     figures["within_50ms"] = bool(figures["executor_step_ms"] <= 50.0)
     figures = {k: (round(v, 3) if isinstance(v, float) else v) for k, v in figures.items()}
     write_json(Path(out_dir) / "loop.json", {**figures, "provenance": provenance(

@@ -23,16 +23,17 @@ Usage::
 
 from __future__ import annotations
 
+import copy
 import json
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 import torch
 from torch import nn
 
-from ..errors import LognavError
+from ..errors import LognavError, UsageError
 
 WEIGHTS_PATH = Path(__file__).resolve().parents[2] / "data" / "local_planner.pt"
 """Where the trained weights ship (:mod:`lognav.planning.train_local` writes them)."""
@@ -207,6 +208,27 @@ class LocalPlanner:
                                       "`lognav train planner`") from exc
         net.eval()
         return cls(net, blob.get("metadata", {}))
+
+    INFERENCE_FIELDS = ("max_goal_distance", "min_goal_distance", "spacing")
+    """Config fields that change how the trained network is used, not its weights' shape."""
+
+    def with_inference(self, **changes) -> "LocalPlanner":
+        """The same weights used with other inference settings (e.g. ``min_goal_distance=1.0``,
+        the registry's ``near_goal_rule``); this planner is left as it is.
+
+        Raises
+        ------
+        UsageError
+            If a field is not one of :attr:`INFERENCE_FIELDS` (the others fix the weights' shape).
+        """
+        shape = sorted(set(changes) - set(self.INFERENCE_FIELDS))
+        if shape:
+            raise UsageError(f"with_inference() cannot change {', '.join(shape)}: they fix the shape of the trained "
+                             f"weights (retrain with `lognav train planner`); it changes only "
+                             f"{', '.join(self.INFERENCE_FIELDS)}")
+        net = copy.copy(self.net)  # shares the weights; only the config differs
+        net.config = replace(self.config, **changes)
+        return LocalPlanner(net, dict(self.metadata, inference=changes))
 
     def save(self, path, metadata: dict | None = None) -> Path:
         """Write the weights atomically with their config and ``metadata`` (training provenance)."""
