@@ -161,7 +161,8 @@ def record_scenes(jobs, workers: int | None = None, cache_dir=None, progress: bo
         folder = recording_folder(scene, exploration, seed, root)
         if not (folder / "exploration_summary.json").exists():
             todo.setdefault(folder, (scene, exploration, seed))
-    if (default_workers() if workers is None else int(workers)) > 1:  # one by one, the loop below records
+    if len(todo) > 1 and (default_workers() if workers is None else int(workers)) > 1:
+        # in parallel; with one worker or one house the loop below records, showing each exploration
         in_processes(record_scene, [(*job, root, False) for job in todo.values()], workers, "recording houses",
                      progress)
     return [record_scene(scene, exploration, seed, root, progress) for scene, exploration, seed in jobs]

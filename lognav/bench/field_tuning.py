@@ -71,7 +71,6 @@ def run(out_dir="paper_results/bench", houses=HOUSES, variants=VARIANTS, width: 
     """
     from dataclasses import asdict
 
-
     if not all(h in TUNE_HOUSE_SEEDS for h in houses):
         raise ValueError(f"field tuning takes tuning houses only ({TUNE_HOUSE_SEEDS}), got {list(houses)}")
     configs = {name: get(FIELD_CONFIGS, name) for name in variants}

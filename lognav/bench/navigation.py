@@ -26,7 +26,6 @@ import time
 from dataclasses import asdict, replace
 from pathlib import Path
 
-
 from ..encoders import load_encoder
 from ..eval.runner import RunnerConfig, read_records, run_house, summarize
 from ..explore.frontier import ExplorationConfig

@@ -411,8 +411,6 @@ def run(out_dir="paper_results/bench", seeds=None, n_procthor: int | None = None
     dict
         The flat figures written (``<set>_room_precision`` ... see the module docstring).
     """
-
-
     t_start = time.perf_counter()
     if source not in ("record", "explore", "scan"):
         raise ValueError(f"source must be 'record', 'explore' or 'scan', got {source!r}")
