@@ -148,6 +148,27 @@ def test_every_room_is_reachable_by_the_agent(houses):
         assert unreachable_rooms(scene, NavGrid(scene)) == [], scene.name
 
 
+def test_tuning_houses_are_the_generators_own_and_not_the_shipped_ones(houses):
+    """data/procthor_tune: twelve houses of the shipped ones' room spec, in their schema, importing
+    without a warning, every room reachable, and no floor plan of the evaluation houses."""
+    from lognav.scenes.procedural import unreachable_rooms
+
+    paths = procthor_houses("tune")
+    assert [p.stem for p in paths] == [f"house_{seed}" for seed in range(1000, 1012)]
+    shipped_plans = {json.dumps([r["floorPolygon"] for r in raw["rooms"]]) for _, raw in houses.values()}
+    for path in paths:
+        raw = json.loads(path.read_text())
+        assert raw["metadata"]["roomSpecId"] == "4-room" and raw["metadata"]["schema"] == "1.0.0"
+        assert sorted(r["roomType"] for r in raw["rooms"]) == ["Bathroom", "Bedroom", "Kitchen", "LivingRoom"]
+        assert json.dumps([r["floorPolygon"] for r in raw["rooms"]]) not in shipped_plans
+        scene = load_procthor(path)
+        assert scene.metadata["warnings"] == [], path.name
+        assert len(scene.doors) >= 3 and len(scene.objects) >= 10
+        assert unreachable_rooms(scene, NavGrid(scene)) == [], path.name
+    with pytest.raises(ValueError, match="split must be"):
+        procthor_houses("test")
+
+
 def test_category_mapping():
     assert asset_category("Chair_221") == "chair"
     assert asset_category("RoboTHOR_chair_mella") == "chair"

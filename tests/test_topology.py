@@ -305,12 +305,15 @@ def test_benchmark_runs_and_writes_its_figures(tmp_path):
     assert "room_type_accuracy_no_objects" in figures and written["houses"][0]["house"].startswith("procedural_")
     assert figures["procedural_regions_outside"] == 0 and written["houses"][0]["n_pred_outside"] == 0
     assert "procedural_small_room_recall" not in written  # no rooms under 2 m^2: absent, not NaN
-    # the tuning split writes its own file and refuses evaluation seeds
-    run(out_dir=tmp_path, seeds=[TUNE_HOUSE_SEEDS[0]], home_seeds=(), source="scan", n_poses=20, width=160,
-        height=120, progress=False, split="tune")
+    # the tuning split writes its own file, takes its ProcTHOR houses from the tuning folder (never
+    # the shipped evaluation houses) and refuses evaluation seeds
+    run(out_dir=tmp_path, seeds=[TUNE_HOUSE_SEEDS[0]], n_procthor=1, home_seeds=(), source="scan", n_poses=20,
+        width=160, height=120, progress=False, split="tune")
     tuned = json.loads((tmp_path / "topology_tune.json").read_text())
-    assert tuned["provenance"]["config"]["split"] == "tune" and tuned["provenance"]["config"]["n_procthor"] == 0
-    assert set(tuned["targets_met"]) == {"rooms (merged) P/R >= 0.9, procedural", "doors P/R >= 0.9, procedural"}
+    assert tuned["provenance"]["config"]["split"] == "tune" and tuned["provenance"]["config"]["n_procthor"] == 1
+    assert [h["house"] for h in tuned["houses"]] == [f"procedural_{TUNE_HOUSE_SEEDS[0]}", "procthor_tune_house_1000"]
+    assert set(tuned["targets_met"]) == {"rooms (merged) P/R >= 0.9, procedural", "doors P/R >= 0.9, procedural",
+                                         "rooms (merged) P/R >= 0.85, procthor", "doors P/R >= 0.9, procthor"}
     with pytest.raises(ValueError, match="tuning seeds only"):
         run(out_dir=tmp_path, seeds=[10000], home_seeds=(), source="scan", split="tune")
 

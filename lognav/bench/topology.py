@@ -325,9 +325,9 @@ def type_accuracy_by_region(type_pairs) -> dict:
 
 
 # -- the benchmark -------------------------------------------------------------------------------------
-def _houses(seeds, n_procthor: int, home_seeds=()) -> list:
+def _houses(seeds, n_procthor: int, home_seeds=(), procthor_split: str = "eval") -> list:
     """``(set, name, loader)`` triples (:func:`lognav.bench.suites.house_suites`)."""
-    return [(h.suite, h.name, h.load) for h in house_suites(seeds, n_procthor, home_seeds)]
+    return [(h.suite, h.name, h.load) for h in house_suites(seeds, n_procthor, home_seeds, procthor_split)]
 
 
 def _topology_house(set_name: str, name: str, scene: Scene, source: str, seed: int, n_poses: int, width: int,
@@ -381,8 +381,8 @@ def run(out_dir="paper_results/bench", seeds=None, n_procthor: int | None = None
         Procedural houses (default: the split's, :data:`~lognav.seeds.DEFAULT_EVAL_HOUSES` or
         :data:`TUNE_ROW_HOUSES`).
     n_procthor : int
-        How many shipped ProcTHOR houses (default all ten for ``eval``; none for ``tune``: there is
-        no ProcTHOR tuning set).
+        How many ProcTHOR houses of the split (default all: the ten shipped houses for ``eval``, the
+        twelve of ``data/procthor_tune`` for ``tune``, see :func:`~lognav.scenes.procthor.procthor_houses`).
     home_seeds : sequence of int
         Realistic homes (:func:`lognav.scenes.homes.generate_home`; default :data:`HOME_HOUSES`,
         twenty evaluation seeds, or :data:`TUNE_HOMES`), the ``homes`` set.
@@ -419,11 +419,12 @@ def run(out_dir="paper_results/bench", seeds=None, n_procthor: int | None = None
     tune = split == "tune"
     seeds = tuple(seeds if seeds is not None else (TUNE_ROW_HOUSES if tune else DEFAULT_EVAL_HOUSES))
     home_seeds = tuple(home_seeds if home_seeds is not None else (TUNE_HOMES if tune else HOME_HOUSES))
-    n_procthor = (0 if tune else 10) if n_procthor is None else n_procthor
-    if tune and (n_procthor or not all(s in TUNE_HOUSE_SEEDS for s in (*seeds, *home_seeds))):
-        raise ValueError(f"split='tune' takes tuning seeds only ({TUNE_HOUSE_SEEDS}) and no ProcTHOR houses, "
-                         f"got seeds {seeds}, home_seeds {home_seeds}, n_procthor {n_procthor}")
-    houses = [(set_name, name, load()) for set_name, name, load in _houses(seeds, n_procthor, home_seeds)]
+    n_procthor = 10**6 if n_procthor is None else n_procthor  # all of the split's
+    if tune and not all(s in TUNE_HOUSE_SEEDS for s in (*seeds, *home_seeds)):
+        raise ValueError(f"split='tune' takes tuning seeds only ({TUNE_HOUSE_SEEDS}), "
+                         f"got seeds {seeds}, home_seeds {home_seeds}")
+    houses = [(set_name, name, load()) for set_name, name, load in _houses(seeds, n_procthor, home_seeds, split)]
+    n_procthor = sum(set_name == "procthor" for set_name, *_ in houses)
     root = cache_root(cache_dir).resolve()
     if source == "record":  # the houses not recorded yet, in parallel processes
         record_scenes([(scene, ExplorationConfig(width=width, height=height), seed) for *_, scene in houses],
@@ -460,7 +461,7 @@ def run(out_dir="paper_results/bench", seeds=None, n_procthor: int | None = None
     figures["extract_time_max_s"] = float(np.max(timings)) if timings else 0.0
     figures = {k: round(float(v), 4) for k, v in figures.items()}
     homes = {k: figures.get(f"homes_{k}", 0) for k in ("room_precision", "room_recall", "door_precision", "door_recall")}
-    # targets of the suites this run holds (the tuning split has no ProcTHOR houses)
+    # targets of the suites this run holds
     targets = {}
     for suite, rooms_min in (("procedural", 0.9), ("procthor", 0.85)):
         if f"{suite}_room_precision" in figures:
@@ -499,9 +500,10 @@ def run(out_dir="paper_results/bench", seeds=None, n_procthor: int | None = None
                  "open plan, L-shaped and rotated rooms; their room types are MP3D's region types, of which the "
                  "graph's typing knows only the seven of lognav.categories.ROOM_TYPES (the others cannot be "
                  "typed right: see room_type_accuracy_by_region).",
-        "tuning": "segmentation and room-type rules were tuned on lognav.seeds.TUNE_HOUSE_SEEDS houses only. "
-                  "There is no separate ProcTHOR tuning set: the ten shipped houses are the only ProcTHOR data, so "
-                  "changes made after looking at them (see the issue notes) make those figures optimistic.",
+        "tuning": "segmentation and room-type rules are tuned on lognav.seeds.TUNE_HOUSE_SEEDS houses and the "
+                  "ProcTHOR tuning houses (data/procthor_tune: ProcTHOR's generator, the shipped houses' room spec, "
+                  "their own seeds); rules changed before that set existed were chosen looking at the ten shipped "
+                  "houses (see the issue notes), which makes their figures from then optimistic.",
     }
     payload["houses"] = rows
     payload["provenance"] = provenance(

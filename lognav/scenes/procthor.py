@@ -313,15 +313,33 @@ def procthor_dir() -> Path:
     return root.parent / "shared" / "data" / "procthor"
 
 
-def procthor_houses() -> list[Path]:
-    """The shipped house files ``house_<n>.json``, sorted by ``n``.
+def procthor_tune_dir() -> Path:
+    """Folder of the ProcTHOR tuning houses: ``<repo root>/data/procthor_tune``.
+
+    Houses of ProcTHOR's own generator and room spec (``4-room``, as the shipped ones), drawn by
+    ``scripts/generate_procthor_tune.py`` from their own seeds; the rules that read ProcTHOR's
+    structure are chosen on these, and the shipped ten stay evaluation houses.
+    """
+    return Path(__file__).resolve().parents[2] / "data" / "procthor_tune"
+
+
+def procthor_houses(split: str = "eval") -> list[Path]:
+    """The house files ``house_<n>.json`` of a split, sorted by ``n``.
+
+    Parameters
+    ----------
+    split : {"eval", "tune"}
+        ``eval``: the ten shipped houses (:func:`procthor_dir`); ``tune``: the tuning houses
+        (:func:`procthor_tune_dir`).
 
     Raises
     ------
     FileNotFoundError
-        The folder (see :func:`procthor_dir`) does not exist or holds no house file.
+        The folder does not exist or holds no house file.
     """
-    folder = procthor_dir()
+    if split not in ("eval", "tune"):
+        raise ValueError(f"split must be 'eval' or 'tune', got {split!r}")
+    folder = procthor_dir() if split == "eval" else procthor_tune_dir()
     if not folder.is_dir():
         raise FileNotFoundError(
             f"ProcTHOR house folder {folder} does not exist; set LOGNAV_PROCTHOR_DIR to the folder "
