@@ -84,9 +84,17 @@ class BoxController:
                 "triangles": hull.faces.reshape(-1).tolist()}
 
 
-def upgrade_schema(house: dict) -> dict:
+def upgrade_schema(house: dict, object_types: dict) -> dict:
     """Schema 0.0.1 (this generator) -> 1.0.0 (the shipped houses): openings carry ``holePolygon``
-    (the bounding box's two corners, along the wall [m]) and ``assetPosition`` (its centre)."""
+    (the bounding box's two corners, along the wall [m]) and ``assetPosition`` (its centre); object
+    ids ``<room>|<n>`` become ``<objectType>|<room>|<n>`` (``object_types``: assetId -> objectType)."""
+
+    def rename(objects):
+        for obj in objects:
+            obj["id"] = f"{object_types[obj['assetId']]}|{obj['id']}"
+            rename(obj.get("children", []))
+
+    rename(house.get("objects", []))
     for opening in [*house.get("doors", []), *house.get("windows", [])]:
         box = opening.pop("boundingBox")
         offset = opening.pop("assetOffset", {"x": 0.0, "y": 0.0, "z": 0.0})
@@ -116,7 +124,8 @@ def generate(seed: int, room_spec: str) -> dict:
     generator = HouseGenerator(split="train", seed=seed, room_spec_sampler=only,
                                controller=BoxController(_get_asset_id_database()))
     house, _ = generator.sample()
-    return upgrade_schema(house.data)
+    assets = _get_asset_id_database()
+    return upgrade_schema(house.data, {k: v["objectType"] for k, v in assets.items()})
 
 
 def main(argv=None) -> int:

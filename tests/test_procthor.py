@@ -472,6 +472,25 @@ def test_synthetic_nested_and_unknown_objects(tmp_path):
     assert scene.metadata["skipped_assets"] == {"Book": 1, "Dog_Bed": 1, "Box": 1}
 
 
+def test_an_id_naming_a_room_far_from_the_object_is_reported_and_the_position_decides(tmp_path):
+    house = _synthetic_house()
+    # in room 2 (x 4-8) by its position, in room 1 by its id: fitted into room 1 it would land in the doorway
+    house["objects"].append({"assetId": "Dining_Table_23_1", "id": "DiningTable|1|7",
+                             "position": {"x": 6.5, "y": 0.4, "z": 2.0}, "rotation": {"x": 0, "y": 0, "z": 0}})
+    # a picture on the shared wall, half a wall outside room 1: its id decides
+    house["objects"].append({"assetId": "Wall_Decor_Painting_3", "id": "Painting|1|8",
+                             "position": {"x": 4.02, "y": 1.5, "z": 3.0}, "rotation": {"x": 0, "y": 90, "z": 0}})
+    path = tmp_path / "id_elsewhere.json"
+    path.write_text(json.dumps(house))
+    scene = load_procthor(path)
+    table = next(o for o in scene.objects if o.source == "Dining_Table_23_1")
+    picture = next(o for o in scene.objects if o.source == "Wall_Decor_Painting_3")
+    assert table.room_id == "room|2" and table.position[0] > 5.5
+    assert picture.room_id == "room|1"
+    (warning,) = scene.metadata["warnings"]
+    assert "'DiningTable|1|7'" in warning and "'room|1'" in warning and "by its position" in warning
+
+
 def test_synthetic_extra_room_types_and_front_door(tmp_path):
     house = _synthetic_house()
     house["rooms"][0]["roomType"] = "Hallway"

@@ -496,6 +496,11 @@ def _fit_in_room(room_poly: Polygon, usable, center, yaw, w, d) -> _Fit:
     return _Fit(c, ws, ds, True, False)
 
 
+ROOM_ID_TOL = 0.5
+"""How far [m] an object's centre may lie outside the room its id names (wall decor hangs on the
+wall line) before its position, not its id, decides its room."""
+
+
 DOOR_CLEARANCE = 0.45
 """Depth kept free on each side of a doorway [m]; ProcTHOR's real assets never block doors."""
 
@@ -912,14 +917,22 @@ class _ProcthorImport:
         return self._usable[room_id]
 
     def _room_for(self, obj_id: str, xy) -> str | None:
+        """The room an object belongs to: the one its id names (``Type|<room>|<n>``) when its centre
+        ``xy`` lies within :data:`ROOM_ID_TOL` of it, else the room around (or nearest to) ``xy``."""
         room_polys = self.room_polys
+        p = Point(float(xy[0]), float(xy[1]))
         parts = obj_id.split("|")
         if len(parts) >= 2:
             rid = f"room|{parts[1]}"
             for cand in (rid, parts[1]):
                 if cand in room_polys:
-                    return cand
-        p = Point(float(xy[0]), float(xy[1]))
+                    off = room_polys[cand].distance(p)
+                    if off <= ROOM_ID_TOL:
+                        return cand
+                    # fitted into the named room it would be moved across the house (into a doorway)
+                    self._warn(f"object {obj_id!r}: its id names room {cand!r}, but its centre lies {off:.2f} m "
+                               "outside that room; placed by its position instead")
+                    break
         inside = [r for r, poly in room_polys.items() if poly.buffer(1e-6).contains(p)]
         if inside:
             return inside[0]
