@@ -8,6 +8,11 @@ its nearest obstacle (:meth:`lognav.memory.occupancy.OccupancyMap.integrate`), s
 exterior door it also carves the empty outside up to a wall beyond; the rooms are segmented
 without the cells that were seen to have no floor (:func:`rooms_occupancy`).
 
+The floor nearer than about 1.5 m is below a level camera's view, so where the robot stood in an
+exterior doorway the carve just outside it cannot be checked by any pixel; free cells never seen
+as floor that join the cells seen to have none have no floor either (``grow_unseen``), and the
+growth stops at floor that was seen and where the robot itself stood.
+
 Usage::
 
     evidence = FloorEvidence()
@@ -21,6 +26,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import ndimage
 
 from .occupancy import OccupancyMap
 
@@ -39,6 +45,15 @@ class FloorEvidenceConfig:
     """A return this much deeper than the floor plane [m] passed where the floor should be."""
     min_views: int = 2
     """Frames that saw no floor at a cell before it counts as having none (one stray frame is not)."""
+    grow_unseen: bool = True
+    """Free cells never seen as floor (nor stood on) that connect to cells seen to have no floor have
+    none either: the floor within about 1.5 m of a level camera is below its view, so the carve
+    through an open exterior door right in front of the robot is checked by no pixel."""
+    grow_min_area: float = 1.0
+    """Only a piece of no-floor cells at least this large grows [m^2]: the outside seen through a
+    door is square metres of it, a stray patch beside furniture (a few tenths) is not."""
+    footprint_radius: float = 0.18
+    """Where the camera stood, the floor within this radius is proven (the robot stood on it) [m]."""
     spacing: float = 0.025
     """Between two neighbouring pixel rows of a column that both saw no floor, the floor between
     their two places on it is unseen too; it is sampled this finely [m] (far away, one pixel row
@@ -89,17 +104,25 @@ class FloorEvidence:
         seen_beyond = np.where(valid, horizontal, -np.inf).max(axis=0)  # (w',) per column [m]
         floor_at = np.linalg.norm(ray[..., :2], axis=-1) * np.where(expects_floor, t_floor, 0.0)
         missing = expects_floor & ((z <= 0) | (z > t_floor + cfg.beyond_margin)) & (floor_at < seen_beyond[None, :])
+        at = origin[:2] + ray[..., :2] * np.where(expects_floor, t_floor, 0.0)[..., None]  # (h', w', 2)
         if missing.any():
-            at = origin[:2] + ray[..., :2] * np.where(expects_floor, t_floor, 0.0)[..., None]  # (h', w', 2)
-            both = missing[:-1] & missing[1:]  # vertical neighbours, one column
-            a, b = at[:-1][both], at[1:][both]
-            n = int(min(64, np.ceil(np.linalg.norm(b - a, axis=1).max(initial=0.0) / cfg.spacing) + 1))
-            s = np.linspace(0.0, 1.0, max(n, 2))[None, :, None]
-            between = (a[:, None] + (b - a)[:, None] * s).reshape(-1, 2)
-            self._missing.append(self._bins(np.concatenate([at[missing], between])))
+            self._missing.append(self._bins(np.concatenate([at[missing], self._between(missing, at)])))
         seen = valid & (p[..., 2] <= cfg.floor_z + cfg.floor_band)
-        if seen.any():
-            self._seen.append(self._bins(p[seen][:, :2]))
+        ring = np.linspace(0.0, 2 * np.pi, 16, endpoint=False)
+        radii = np.arange(0.0, cfg.footprint_radius + 1e-9, cfg.spacing)
+        footprint = origin[:2] + (radii[:, None, None] * np.stack([np.cos(ring), np.sin(ring)], -1)[None]).reshape(-1, 2)
+        self._seen.append(self._bins(np.concatenate([p[seen][:, :2], self._between(seen, p[..., :2]), footprint])))
+
+    def _between(self, mask: np.ndarray, at: np.ndarray) -> np.ndarray:
+        """(k, 2) float [m]: points every ``spacing`` between the places ``at`` (h', w', 2) of
+        vertically neighbouring pixels of one column that are both in ``mask`` (h', w')."""
+        both = mask[:-1] & mask[1:]
+        a, b = at[:-1][both], at[1:][both]
+        if not len(a):
+            return np.zeros((0, 2))
+        n = int(min(64, np.ceil(np.linalg.norm(b - a, axis=1).max(initial=0.0) / self.config.spacing) + 1))
+        s = np.linspace(0.0, 1.0, max(n, 2))[None, :, None]
+        return (a[:, None] + (b - a)[:, None] * s).reshape(-1, 2)
 
     def _bins(self, xy: np.ndarray) -> np.ndarray:
         """(k, 2) int32: the distinct ``spacing``-sized bins the points (n, 2) [m] fall in (a frame's
@@ -119,8 +142,20 @@ class FloorEvidence:
 
     def no_floor(self, occupancy: OccupancyMap) -> np.ndarray:
         """(rows, cols) bool on ``occupancy``'s grid: cells seen to have no floor in at least
-        ``min_views`` frames and never seen as floor."""
-        return (self._count(self._missing, occupancy) >= self.config.min_views) & (self._count(self._seen, occupancy) == 0)
+        ``min_views`` frames and never seen as floor; with ``grow_unseen``, also the free cells never
+        seen as floor connected to those (4-neighbours)."""
+        seen = self._count(self._seen, occupancy) > 0
+        none = (self._count(self._missing, occupancy) >= self.config.min_views) & ~seen
+        if not self.config.grow_unseen or not none.any():
+            return none
+        # seen floor far away is sampled a column apart: one cell round it closes the gaps
+        candidates = none | ((occupancy.free_count > 0) & ~ndimage.binary_dilation(seen))
+        pieces, n = ndimage.label(none)
+        areas = ndimage.sum_labels(np.ones(none.shape), pieces, np.arange(1, n + 1)) * occupancy.resolution**2
+        large = np.isin(pieces, 1 + np.flatnonzero(areas >= self.config.grow_min_area))
+        labels, _ = ndimage.label(candidates)
+        grown = np.isin(labels, np.unique(labels[large])) & (labels > 0)
+        return none | (grown & candidates)
 
 
 def rooms_occupancy(occupancy: OccupancyMap, evidence: FloorEvidence | None) -> OccupancyMap:
