@@ -21,6 +21,7 @@ import json
 import multiprocessing
 import os
 import shutil
+import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -29,7 +30,7 @@ import numpy as np
 
 from .explore.frontier import ExplorationConfig, explore
 from .io.atomic import atomic_write_text
-from .io.cache import cache_root
+from .io.cache import cache_root, exclusive
 from .memory.mapping import MappingConfig, cached_map, map_cache_path
 from .provenance import recording_code_digest
 
@@ -103,11 +104,23 @@ def default_workers() -> int:
     return workers
 
 
-def _one_torch_thread() -> None:
-    """Initializer of a worker process: the processes share the cores, so one torch thread each."""
+def _init_worker(parent: int) -> None:
+    """Initializer of a worker process: one torch thread (the processes share the cores), and an
+    exit when the process that started it is gone (a killed benchmark's workers otherwise go on
+    writing into the cache for as long as their job lasts). ``parent``: its pid, passed from the
+    parent, since it may die before this runs."""
+    import threading
+
     import torch
 
     torch.set_num_threads(1)
+
+    def watch_parent() -> None:
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        os._exit(1)
+
+    threading.Thread(target=watch_parent, name="watch-parent", daemon=True).start()
 
 
 def in_processes(fn, jobs, workers: int | None = None, desc: str = "", progress: bool = True) -> list:
@@ -127,7 +140,7 @@ def in_processes(fn, jobs, workers: int | None = None, desc: str = "", progress:
         return [fn(*job) for job in tqdm(jobs, desc=desc, disable=not progress or not jobs)]
     results: list = [None] * len(jobs)
     with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
-                             initializer=_one_torch_thread) as pool:
+                             initializer=_init_worker, initargs=(os.getpid(),)) as pool:
         futures = {pool.submit(fn, *job): i for i, job in enumerate(jobs)}
         for future in tqdm(as_completed(futures), total=len(futures), desc=f"{desc} ({workers} processes)",
                            disable=not progress):
@@ -252,15 +265,19 @@ def record_scene(scene, exploration: ExplorationConfig | None = None, seed: int 
     folder = recording_folder(scene, exploration, seed, cache_dir)
     done = folder / "exploration_summary.json"
     if not done.exists():
-        partial = folder.with_name(folder.name + ".partial")
-        shutil.rmtree(partial, ignore_errors=True)  # an interrupted run restarts its house
-        result = explore(scene, exploration, recording_dir=partial, seed=seed, progress=progress)
-        summary = {"coverage": result.coverage, "path_length_m": result.path_length, "n_frames": result.n_frames,
-                   "stop_reason": result.stop_reason, "duration_s": result.duration_s,
-                   "path": np.round(np.asarray(result.path), 3).tolist()}
-        atomic_write_text(partial / "exploration_summary.json", json.dumps(summary, indent=1))
-        shutil.rmtree(folder, ignore_errors=True)
-        partial.rename(folder)
+        # one writer per recording: two processes exploring the same house into one .partial
+        # folder interleaved their frames (a recording missing its first 350 frames was kept)
+        with exclusive(folder.with_name(folder.name + ".lock")):
+            if not done.exists():  # another process may have made it while this one waited
+                partial = folder.with_name(folder.name + ".partial")
+                shutil.rmtree(partial, ignore_errors=True)  # an interrupted run restarts its house
+                result = explore(scene, exploration, recording_dir=partial, seed=seed, progress=progress)
+                summary = {"coverage": result.coverage, "path_length_m": result.path_length,
+                           "n_frames": result.n_frames, "stop_reason": result.stop_reason,
+                           "duration_s": result.duration_s, "path": np.round(np.asarray(result.path), 3).tolist()}
+                atomic_write_text(partial / "exploration_summary.json", json.dumps(summary, indent=1))
+                shutil.rmtree(folder, ignore_errors=True)
+                partial.rename(folder)
     return folder, json.loads(done.read_text())
 
 

@@ -2,6 +2,7 @@
 tower's quality is tested in test_encoders and measured by ``lognav bench query``)."""
 
 import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -133,7 +134,8 @@ def test_houses_recorded_in_parallel_processes_are_the_ones_recorded_one_by_one(
     for (pa, sa), (pb, sb) in zip(parallel, serial):
         assert recording_digest(pa) == recording_digest(pb)
         assert {k: v for k, v in sa.items() if k != "duration_s"} == {k: v for k, v in sb.items() if k != "duration_s"}
-    assert len(list((tmp_path / "a" / "recordings").iterdir())) == 2
+    assert len([d for d in (tmp_path / "a" / "recordings").iterdir() if d.is_dir()]) == 2
+    assert sorted(d.suffix for d in (tmp_path / "a" / "recordings").iterdir() if not d.is_dir()) == [".lock"] * 2
 
 
 def test_maps_built_in_parallel_processes_are_the_ones_built_here_on_any_thread_count(tmp_path):
@@ -200,3 +202,78 @@ def test_a_house_read_from_another_folder_has_the_same_recording_key(tmp_path):
     assert a.metadata["source"] != b.metadata["source"], "the path is kept for the user"
     assert "source" not in scene_content(a)["metadata"]
     assert recording_folder(a, cache_dir=tmp_path) == recording_folder(b, cache_dir=tmp_path)
+
+
+def _hold_lock(lock_path, log_path, tag, seconds):
+    """Worker of the lock test: note when it holds ``lock_path`` and when it lets go."""
+    import time
+
+    from lognav.io.cache import exclusive
+
+    with exclusive(lock_path):
+        with open(log_path, "a") as log:
+            log.write(f"{tag} in\n")
+        time.sleep(seconds)
+        with open(log_path, "a") as log:
+            log.write(f"{tag} out\n")
+
+
+def test_two_processes_making_one_cached_item_take_turns(tmp_path):
+    import multiprocessing
+
+    ctx = multiprocessing.get_context("spawn")
+    lock, log = tmp_path / "item.lock", tmp_path / "log.txt"
+    procs = [ctx.Process(target=_hold_lock, args=(lock, log, tag, 0.5)) for tag in ("a", "b")]
+    for p in procs:
+        p.start()
+    for p in procs:
+        p.join(30)
+    lines = log.read_text().split()
+    assert len(lines) == 8 and [p.exitcode for p in procs] == [0, 0]
+    # never both inside: each "in" is followed by its own "out"
+    pairs = [lines[i:i + 4] for i in range(0, 8, 4)]
+    assert all(p[0] == p[2] and p[1] == "in" and p[3] == "out" for p in pairs), lines
+
+
+def test_workers_exit_when_their_parent_is_killed(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    script = ("import time\nfrom lognav.pipeline import in_processes\n"
+              "if __name__ == '__main__':\n    in_processes(time.sleep, [(60,), (60,)], workers=2, progress=False)\n")
+    (tmp_path / "parent.py").write_text(script)
+    parent = subprocess.Popen([sys.executable, str(tmp_path / "parent.py")])
+
+    def children():
+        out = []
+        for stat in Path("/proc").glob("[0-9]*/stat"):
+            try:
+                fields = stat.read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == parent.pid:
+                out.append(int(stat.parent.name))
+        return out
+
+    deadline = time.time() + 60
+    while len(children()) < 2 and time.time() < deadline:
+        time.sleep(0.2)
+    workers = children()
+    assert len(workers) >= 2, "the pool did not start"
+    os.kill(parent.pid, signal.SIGKILL)
+    parent.wait()
+
+    def alive(pid):
+        try:
+            state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+        except OSError:
+            return False
+        return state != "Z"
+
+    deadline = time.time() + 20
+    while any(alive(w) for w in workers) and time.time() < deadline:
+        time.sleep(0.2)
+    assert not any(alive(w) for w in workers), "workers outlived their killed parent"

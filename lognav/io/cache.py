@@ -8,6 +8,7 @@ so deleting the folder only costs time.
 from __future__ import annotations
 
 import os
+from contextlib import contextmanager
 from pathlib import Path
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
@@ -28,3 +29,21 @@ def cache_dir(kind: str, root=None) -> Path:
     if kind not in KINDS:
         raise ValueError(f"unknown cache kind {kind!r}; one of {', '.join(KINDS)}")
     return cache_root(root) / kind
+
+
+@contextmanager
+def exclusive(lock_path):
+    """Hold an exclusive lock on the file ``lock_path`` (created) while the block runs, so two
+    processes that make the same cached item (two benchmarks sharing a cache) take turns instead
+    of writing one folder at once. The lock is ``flock``'s: it goes with the process that holds
+    it, however that process ends."""
+    import fcntl
+
+    lock_path = Path(lock_path)
+    lock_path.parent.mkdir(parents=True, exist_ok=True)
+    with open(lock_path, "a") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
