@@ -32,6 +32,15 @@ def _doorway_view(void_half_angle_deg: float = 15.0):
     return depth.astype(np.float32), K, world_T_cam
 
 
+def _observed(views):
+    """The occupancy and the floor evidence of the frames ``views``: (depth, K, world_T_cam) each."""
+    occ, evidence = OccupancyMap(OccupancyConfig(min_hits=1)), FloorEvidence()
+    for depth, K, world_T_cam in views:
+        occ.integrate(depth, K, world_T_cam)
+        evidence.add(depth, K, world_T_cam)
+    return occ, evidence
+
+
 def _with(evidence, **changes):
     """The same frames' evidence under another config."""
     other = FloorEvidence(replace(evidence.config, **changes))
@@ -44,12 +53,7 @@ def _cell(occ, x, y):
 
 
 def test_free_space_over_no_floor_is_not_room_floor():
-    depth, K, world_T_cam = _doorway_view()
-    occ = OccupancyMap(OccupancyConfig(min_hits=1))
-    evidence = FloorEvidence()
-    for _ in range(2):  # two views, as FloorEvidenceConfig.min_views asks
-        occ.integrate(depth, K, world_T_cam)
-        evidence.add(depth, K, world_T_cam)
+    occ, evidence = _observed([_doorway_view()] * 2)  # two views, as FloorEvidenceConfig.min_views asks
     rooms = rooms_occupancy(occ, evidence)
     outside, inside = _cell(occ, 3.0, 0.0), _cell(occ, 3.0, 1.6)
     assert occ.grid[outside] == FREE and occ.grid[inside] == FREE, "the planner's map carves both up to the wall"
@@ -74,12 +78,7 @@ def test_one_view_or_floor_seen_elsewhere_keeps_the_cell():
     once.add(depth, K, world_T_cam)
     assert rooms_occupancy(occ, once).grid[_cell(occ, 3.0, 0.0)] == FREE, "one view is not enough"
     # a floor everywhere (no void columns): no cell is lost
-    full, K, world_T_cam = _doorway_view(void_half_angle_deg=0.0)
-    occ2 = OccupancyMap(OccupancyConfig(min_hits=1))
-    ev = FloorEvidence()
-    for _ in range(3):
-        occ2.integrate(full, K, world_T_cam)
-        ev.add(full, K, world_T_cam)
+    occ2, ev = _observed([_doorway_view(void_half_angle_deg=0.0)] * 3)
     assert not ev.no_floor(occ2).any()
     assert np.array_equal(rooms_occupancy(occ2, ev).grid, occ2.grid)
 
@@ -111,7 +110,6 @@ def test_a_column_that_returns_nothing_says_nothing():
     assert len(cols) and not ev.no_floor(occ).any()
 
 
-
 def _floor_ends_at(door_x: float, cam_x: float):
     """A level camera at (cam_x, 0) looking along +x: floor for x < door_x, none beyond (the outside
     past an exterior door), a wall at WALL_X. Returns (depth (h, w) [m], K, world_T_cam)."""
@@ -132,35 +130,21 @@ def _floor_ends_at(door_x: float, cam_x: float):
 def test_growth_stops_at_floor_seen_from_further_back():
     # standing 1.2 m before a door to the outside, no pixel sees floor (it begins 1.46 m ahead); a
     # view from 2 m further back sees the floor up to the door: the carve outside goes, inside stays
-    occ = OccupancyMap(OccupancyConfig(min_hits=1))
-    evidence = FloorEvidence()
-    for cam_x in (0.0, 0.0, -2.0, -2.0):
-        depth, K, world_T_cam = _floor_ends_at(1.2, cam_x)
-        occ.integrate(depth, K, world_T_cam)
-        evidence.add(depth, K, world_T_cam)
+    occ, evidence = _observed([_floor_ends_at(1.2, cam_x) for cam_x in (0.0, 0.0, -2.0, -2.0)])
     rooms = rooms_occupancy(occ, evidence)
     for x in (1.6, 3.0):
         assert occ.grid[_cell(occ, x, 0.0)] == FREE and rooms.grid[_cell(occ, x, 0.0)] == UNKNOWN, x
     for x in (-1.0, 0.0, 0.8):
         assert rooms.grid[_cell(occ, x, 0.0)] == FREE, x
     # the near view alone: the robot's own place is floor, the unchecked stretch before the door not
-    occ1, ev1 = OccupancyMap(OccupancyConfig(min_hits=1)), FloorEvidence()
-    for _ in range(2):
-        depth, K, world_T_cam = _floor_ends_at(1.2, 0.0)
-        occ1.integrate(depth, K, world_T_cam)
-        ev1.add(depth, K, world_T_cam)
+    occ1, ev1 = _observed([_floor_ends_at(1.2, 0.0)] * 2)
     alone = rooms_occupancy(occ1, ev1)
     assert alone.grid[_cell(occ1, 0.0, 0.0)] == FREE and alone.grid[_cell(occ1, 3.0, 0.0)] == UNKNOWN
 
 
 def test_a_small_no_floor_patch_does_not_grow():
     # a sliver of no floor (+-2 deg, about 0.5 m^2: a patch beside furniture, not the outside)
-    depth, K, world_T_cam = _doorway_view(void_half_angle_deg=2.0)
-    occ = OccupancyMap(OccupancyConfig(min_hits=1))
-    evidence = FloorEvidence()
-    for _ in range(2):
-        occ.integrate(depth, K, world_T_cam)
-        evidence.add(depth, K, world_T_cam)
+    occ, evidence = _observed([_doorway_view(void_half_angle_deg=2.0)] * 2)
     none = evidence.no_floor(occ)
     area = none.sum() * occ.resolution**2
     assert 0.1 < area < evidence.config.grow_min_area

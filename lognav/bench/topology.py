@@ -382,7 +382,7 @@ def run(out_dir="paper_results/bench", seeds=None, n_procthor: int | None = None
         :data:`TUNE_ROW_HOUSES`).
     n_procthor : int
         How many ProcTHOR houses of the split (default all: the ten shipped houses for ``eval``, the
-        the 48 of ``data/procthor_tune`` for ``tune``, see :func:`~lognav.scenes.procthor.procthor_houses`).
+        48 of ``data/procthor_tune`` for ``tune``, see :func:`~lognav.scenes.procthor.procthor_houses`).
     home_seeds : sequence of int
         Realistic homes (:func:`lognav.scenes.homes.generate_home`; default :data:`HOME_HOUSES`,
         twenty evaluation seeds, or :data:`TUNE_HOMES`), the ``homes`` set.

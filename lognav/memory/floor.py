@@ -72,6 +72,10 @@ class FloorEvidence:
         self.config = config or FloorEvidenceConfig()
         self._missing: list[np.ndarray] = []
         self._seen: list[np.ndarray] = []
+        ring = np.linspace(0.0, 2 * np.pi, 16, endpoint=False)
+        radii = np.arange(0.0, self.config.footprint_radius + 1e-9, self.config.spacing)
+        # (k, 2) [m]: offsets from the camera of the floor the robot stands on
+        self._footprint = (radii[:, None, None] * np.stack([np.cos(ring), np.sin(ring)], -1)[None]).reshape(-1, 2)
 
     def add(self, depth: np.ndarray, intrinsics: np.ndarray, world_T_cam: np.ndarray, stride: int = 1) -> None:
         """Fold in one frame.
@@ -108,9 +112,7 @@ class FloorEvidence:
         if missing.any():
             self._missing.append(self._bins(np.concatenate([at[missing], self._between(missing, at)])))
         seen = valid & (p[..., 2] <= cfg.floor_z + cfg.floor_band)
-        ring = np.linspace(0.0, 2 * np.pi, 16, endpoint=False)
-        radii = np.arange(0.0, cfg.footprint_radius + 1e-9, cfg.spacing)
-        footprint = origin[:2] + (radii[:, None, None] * np.stack([np.cos(ring), np.sin(ring)], -1)[None]).reshape(-1, 2)
+        footprint = origin[:2] + self._footprint
         self._seen.append(self._bins(np.concatenate([p[seen][:, :2], self._between(seen, p[..., :2]), footprint])))
 
     def _between(self, mask: np.ndarray, at: np.ndarray) -> np.ndarray:
@@ -154,8 +156,8 @@ class FloorEvidence:
         areas = ndimage.sum_labels(np.ones(none.shape), pieces, np.arange(1, n + 1)) * occupancy.resolution**2
         large = np.isin(pieces, 1 + np.flatnonzero(areas >= self.config.grow_min_area))
         labels, _ = ndimage.label(candidates)
-        grown = np.isin(labels, np.unique(labels[large])) & (labels > 0)
-        return none | (grown & candidates)
+        grown = np.isin(labels, np.unique(labels[large])) & (labels > 0)  # label 0: not a candidate
+        return none | grown
 
 
 def rooms_occupancy(occupancy: OccupancyMap, evidence: FloorEvidence | None) -> OccupancyMap:
