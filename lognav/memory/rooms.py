@@ -104,6 +104,11 @@ class RoomSegConfig:
     door_room_min_area: float = 0.4
     """A region that a doorway from another region leads into stays a room down to this area [m^2]:
     closets, pantries and toilets of 0.5-1.5 m^2 are rooms with a door of their own."""
+    hidden_wall_max_length: float = 3.0
+    """A straight occupied run from the end of a wall between rooms to another such wall, up to
+    this long, is a wall too [m], however thick: the wall behind a wardrobe that stands flush
+    against it (the wall and the wardrobe are one occupied block, too thick for a wall piece), where
+    the boundary between two rooms jogs. 0 disables it."""
     merge_doorless: bool = True
     """Merge regions that no doorway leads into with the neighbour they touch most."""
     merge_contact: float = 0.8
@@ -471,6 +476,10 @@ def _doorway_gaps(pieces, occ: np.ndarray, free: np.ndarray, res: float, cfg: Ro
                 # corner), or a door filling a whole wall, which only its lintel tells
                 if _corner_end(occ, r0, r1, start - step, -step, max(2, cross // 2)):
                     continue
+                # (the wall may turn into a doorway at once: the lintel over it turns the corner;
+                # a door's width of it, more than a wall's own overhead spread)
+                if tall is not None and _corner_end(occ | tall, r0, r1, start - step, -step, min_gap):
+                    continue
             # both jambs reach above door height (furniture seen from both sides does not)
             if tall is not None and cfg.jamb_min_tall > 0 and min(
                     _tall_share(occ, tall, r0, r1, start - step, -step, jamb),
@@ -668,7 +677,46 @@ def _find_structure(grid: np.ndarray, res: float, cfg: RoomSegConfig, lintel: np
                 w, o, f, ins, perp = w.T, occ.T, free.T, inside.T, perp_h.T
             for c, step in ((c1 + 1, 1), (c0 - 1, -1)):
                 _extend_line(w, o, f, ins, perp, r0, r1, c, step)
+    if cfg.hidden_wall_max_length > 0:
+        found = strong.copy()
+        _hidden_walls(pieces_h, occ, inside, found, walls, strong, res, cfg)
+        _hidden_walls(pieces_v, occ.T, inside.T, found.T, walls.T, strong.T, res, cfg)
     return _Structure(occ, free, inside, walls, strong, gaps)
+
+
+def _hidden_walls(pieces, occ, inside, found, walls, strong, res: float, cfg: RoomSegConfig) -> None:
+    """Mark the walls hidden in furniture that joins two walls between rooms (stage 1, in place).
+
+    From each end of a horizontal wall seen from both sides (``pieces``), walk up and down one of
+    its last three columns through occupied cells; a walk that reaches another wall between rooms
+    (``found``, the strong walls before this step) after ``wall_min_length`` to
+    ``hidden_wall_max_length`` marks its column as a wall between rooms in ``walls`` and ``strong``
+    (views: the transposed arrays for vertical pieces). Walls form one network, so an occupied run
+    that links two of them end to end is one as well, whatever stands against it.
+    """
+    rows, cols = occ.shape
+    min_len = max(2, int(round(cfg.wall_min_length / res)))
+    max_len = int(round(cfg.hidden_wall_max_length / res))
+    for r0, r1, e0, e1 in pieces:
+        for end, inward in ((e1, -1), (e0, 1)):
+            for c in (end, end + inward, end + 2 * inward):
+                if not (0 <= c < cols):
+                    continue
+                marked = False
+                for direction, r in ((1, r1 + 1), (-1, r0 - 1)):
+                    while 0 <= r < rows and found[r, c] and abs(r - (r1 if direction > 0 else r0)) <= 2:
+                        r += direction  # the wall's own ragged edge
+                    start, n = r, 0
+                    while 0 <= r < rows and n <= max_len and occ[r, c] and inside[r, c] and not found[r, c]:
+                        r += direction
+                        n += 1
+                    if min_len <= n <= max_len and 0 <= r < rows and found[r, c]:
+                        lo, hi = sorted((start, r - direction))
+                        walls[lo:hi + 1, c] = True
+                        strong[lo:hi + 1, c] = True
+                        marked = True
+                if marked:
+                    break
 
 
 def _gap_bridges(gaps: list, shape) -> np.ndarray:
