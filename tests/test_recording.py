@@ -52,3 +52,24 @@ def test_broken_recordings_say_what_is_wrong(tmp_path, recording):
                                                  "world_T_cam": np.eye(4).tolist()}) + "\n")
     with pytest.raises(RecordingError, match="missing"):
         read_recording(bad).frame(0)
+
+
+def test_a_truncated_or_miscounted_recording_is_refused(tmp_path, recording):
+    """Frames missing at the start (poses.jsonl starting at frame 157, as two processes writing one
+    folder left it) or a frame count in meta.json that poses.jsonl does not hold are errors."""
+    import shutil
+
+    folder, _ = recording
+    cut = tmp_path / "cut"
+    shutil.copytree(folder, cut)
+    lines = (cut / "poses.jsonl").read_text().splitlines()
+    (cut / "poses.jsonl").write_text("\n".join(lines[1:]) + "\n")
+    with pytest.raises(RecordingError, match="line 1 is frame 1, expected 0"):
+        read_recording(cut)
+    (cut / "poses.jsonl").write_text("\n".join(lines[:-1]) + "\n")
+    with pytest.raises(RecordingError, match=f"'n_frames' is {len(lines)} but poses.jsonl holds {len(lines) - 1}"):
+        read_recording(cut)
+    meta = json.loads((cut / "meta.json").read_text())
+    del meta["n_frames"]
+    (cut / "meta.json").write_text(json.dumps(meta))
+    assert len(read_recording(cut)) == len(lines) - 1  # no count given: read as it is

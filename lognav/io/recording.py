@@ -168,7 +168,17 @@ class Recording:
                 raise RecordingError(f"{poses_path}: line {n + 1} is not a frame record ({exc})") from exc
             if pose.shape != (4, 4) or not np.allclose(pose[3], [0, 0, 0, 1]):
                 raise RecordingError(f"{poses_path}: line {n + 1}: world_T_cam must be a 4x4 rigid transform")
+            if "index" in entry and entry["index"] != len(self.entries):
+                raise RecordingError(f"{poses_path}: line {n + 1} is frame {entry['index']!r}, expected "
+                                     f"{len(self.entries)} (frames must be numbered 0, 1, 2... in order: a "
+                                     "recording cut short at its start or written by two processes at once); "
+                                     "record it again")
             self.entries.append(entry)
+        n_meta = self.meta.get("n_frames")
+        if n_meta is not None and int(n_meta) != len(self.entries):
+            raise RecordingError(f"{meta_path}: field 'n_frames' is {n_meta} but {poses_path.name} holds "
+                                 f"{len(self.entries)} frames (a recording that was interrupted before it closed, "
+                                 "or changed since); record it again, or drop 'n_frames' to read it as it is")
         self.poses = np.array([e["world_T_cam"] for e in self.entries], float).reshape(-1, 4, 4)
 
     def __len__(self) -> int:
