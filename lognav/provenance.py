@@ -132,10 +132,29 @@ def _digest(paths) -> str:
     return h.hexdigest()
 
 
+def cpu_model(cpuinfo: str | None = None) -> str:
+    """The CPU's model name from ``/proc/cpuinfo`` (or the text ``cpuinfo``; '' where it names
+    none): ``platform.processor()`` is empty on Linux, and the same code explores a house
+    differently on another CPU model now and then (floating point: one TUNE house of 78 between two
+    x86_64 machines), so results say which."""
+    text = cpuinfo
+    if text is None:
+        try:
+            text = Path("/proc/cpuinfo").read_text(errors="replace")
+        except OSError:
+            return ""
+    for key in ("model name", "Model", "CPU part"):
+        for line in text.splitlines():
+            name, _, value = line.partition(":")
+            if name.strip() == key and value.strip():
+                return value.strip() if key != "CPU part" else f"CPU part {value.strip()}"
+    return ""
+
+
 def machine() -> dict:
     """What ran it: CPU count, platform, Python and key library versions."""
     info = {"architecture": platform.machine(), "platform": platform.platform(), "python": platform.python_version(), "cpus": os.cpu_count(),
-            "processor": platform.processor()}
+            "processor": platform.processor() or cpu_model()}
     for mod in ("numpy", "open3d", "torch", "pybullet", "trimesh"):
         try:
             info[mod] = __import__(mod).__version__

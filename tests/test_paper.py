@@ -221,3 +221,13 @@ def test_committed_results_come_from_a_clean_tree():
         if commit.endswith("-dirty"):
             dirty.append(name)
     assert not dirty, f"results stamped from a tree with uncommitted code: {dirty}"
+
+
+def test_provenance_names_the_cpu_model():
+    from lognav.provenance import cpu_model
+
+    x86 = "processor\t: 0\nvendor_id\t: AuthenticAMD\nmodel name\t: AMD EPYC 9R14\nflags\t: fpu\n"
+    arm = "processor\t: 0\nBogoMIPS\t: 2000.00\nCPU implementer\t: 0x41\nCPU part\t: 0xd0c\n"
+    assert cpu_model(x86) == "AMD EPYC 9R14"
+    assert cpu_model(arm) == "CPU part 0xd0c"
+    assert cpu_model("") == ""
