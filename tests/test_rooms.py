@@ -11,6 +11,13 @@ from lognav.memory.topology import TopologyConfig, build_topology
 from lognav.scenes.model import Door, Room, SceneObject, Scene, Wall
 
 
+def _segmented(scene: Scene, seed: int):
+    """Scan ``scene`` (60 poses), segment it: ``(occupancy, graph, score)``."""
+    occ = scan_occupancy(scene, n_poses=60, seed=seed)
+    topo = build_topology(occ)
+    return occ, topo, score_house(topo, scene, occ.shape, occ.origin, occ.resolution)
+
+
 def _outer(w: float, h: float) -> list[Wall]:
     corners = [(0, 0), (w, 0), (w, h), (0, h)]
     return [Wall(f"o{i}", corners[i], corners[(i + 1) % 4]) for i in range(4)]
@@ -32,10 +39,7 @@ def jog_with_wardrobe_scene(wardrobe: bool = True) -> Scene:
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_a_wall_behind_a_wardrobe_flush_against_it_still_parts_two_rooms(seed):
-    scene = jog_with_wardrobe_scene()
-    occ = scan_occupancy(scene, n_poses=60, seed=seed)
-    topo = build_topology(occ)
-    sc = score_house(topo, scene, occ.shape, occ.origin, occ.resolution)
+    occ, topo, sc = _segmented(jog_with_wardrobe_scene(), seed)
     assert len(topo.region_ids) == 2 and sc["merged_n_matched_rooms"] == 2
     assert sc["n_pred_doors"] == 1 and sc["n_matched_doors"] == 1
     # without the hidden-wall step the wardrobe joins the two rooms (what 1045 showed)
@@ -69,9 +73,6 @@ def l_bedroom_scene() -> Scene:
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_an_l_shaped_rooms_inside_corner_beside_a_wide_door_is_no_doorway(seed):
-    scene = l_bedroom_scene()
-    occ = scan_occupancy(scene, n_poses=60, seed=seed)
-    topo = build_topology(occ)
-    sc = score_house(topo, scene, occ.shape, occ.origin, occ.resolution)
+    _, topo, sc = _segmented(l_bedroom_scene(), seed)
     assert len(topo.region_ids) == 3 and sc["merged_n_matched_rooms"] == 3
     assert sc["n_pred_doors"] == 2 and sc["n_matched_doors"] == 2
