@@ -199,9 +199,30 @@ def snapshot_committed(steps: list[Step], reference_dir: Path) -> dict:
     return {s.name: committed_json(s.outputs[0], reference_dir) for s in steps if s.headline}
 
 
+def house_differences(committed: dict | None, reproduced: dict | None) -> list[dict]:
+    """Houses whose whole-number figures (rooms, doors, matches...) differ between two results
+    with a ``houses`` list of per-house rows (``{"house": name, ...}``; timings ``*_s`` and bools
+    left out): ``[{"house", "fields": {key: [committed, this run]}}]``. A headline mean can
+    reproduce while a loss in one house and a gain in another cancel; this shows them."""
+    if not committed or not reproduced:
+        return []
+    old_rows = {r.get("house"): r for r in committed.get("houses", ()) if isinstance(r, dict)}
+    out = []
+    for row in reproduced.get("houses", ()):
+        old = old_rows.get(row.get("house")) if isinstance(row, dict) else None
+        if old is None:
+            continue
+        fields = {k: [old.get(k), v] for k, v in row.items()
+                  if isinstance(v, int) and not isinstance(v, bool) and not k.endswith("_s") and old.get(k) != v}
+        if fields:
+            out.append({"house": row["house"], "fields": fields})
+    return out
+
+
 def reproduction_report(steps: list[Step], committed: dict, out_dir: Path) -> dict:
-    """Each headline figure beside the committed one, with its tolerance and verdict."""
-    rows = []
+    """Each headline figure beside the committed one, with its tolerance and verdict, and the
+    houses whose counts differ (:func:`house_differences`; shown, not judged)."""
+    rows, houses = [], []
     for step in steps:
         if not step.headline:
             continue
@@ -211,6 +232,7 @@ def reproduction_report(steps: list[Step], committed: dict, out_dir: Path) -> di
             new = None
         old = committed.get(step.name)
         old_commit = lookup(old, "provenance.git_commit") if old else None
+        houses += [{"step": step.name, **d} for d in house_differences(old, new)]
         for fig in step.headline:
             a = lookup(old, fig.key) if old else None
             b = lookup(new, fig.key) if new else None
@@ -222,7 +244,8 @@ def reproduction_report(steps: list[Step], committed: dict, out_dir: Path) -> di
     return {"verdict": "reproduced" if rows and not bad else "not reproduced",
             "n_figures": len(rows), "n_judged": len(judged), "n_same": sum(r["verdict"] == "same" for r in rows),
             "n_within_tolerance": sum(r["verdict"] == "within tolerance" for r in rows),
-            "n_not_reproduced": len(bad), "n_timings": len(rows) - len(judged), "figures": rows}
+            "n_not_reproduced": len(bad), "n_timings": len(rows) - len(judged), "figures": rows,
+            "houses_differ": houses}
 
 
 def _fmt(value) -> str:
@@ -244,6 +267,13 @@ def report_markdown(report: dict, machine: str) -> str:
     for r in report["figures"]:
         lines.append(f"| {r['step']} | `{r['figure']}` | {_fmt(r['committed'])} | {_fmt(r['this_run'])} | "
                      f"{_fmt(r['tolerance'])} | {r['verdict']} |")
+    if report.get("houses_differ"):
+        lines += ["", "Houses whose counts differ (shown, not judged: the verdict is the headline figures'; "
+                  "a loss in one house and a gain in another can cancel in a mean):", "",
+                  "| step | house | committed -> this run |", "|---|---|---|"]
+        for d in report["houses_differ"]:
+            changes = "; ".join(f"`{k}` {a} -> {b}" for k, (a, b) in d["fields"].items())
+            lines.append(f"| {d['step']} | {d['house']} | {changes} |")
     return "\n".join(lines) + "\n"
 
 

@@ -231,3 +231,20 @@ def test_provenance_names_the_cpu_model():
     assert cpu_model(x86) == "AMD EPYC 9R14"
     assert cpu_model(arm) == "CPU part 0xd0c"
     assert cpu_model("") == ""
+
+
+def test_the_report_shows_houses_whose_counts_differ_under_a_reproduced_mean():
+    from lognav.paper import house_differences, report_markdown
+
+    old = {"houses": [{"house": "h1", "n_pred_rooms": 14, "extract_s": 0.2, "merged_mean_iou": 0.9},
+                      {"house": "h2", "n_pred_rooms": 18, "ok": True}]}
+    new = {"houses": [{"house": "h1", "n_pred_rooms": 13, "extract_s": 0.3, "merged_mean_iou": 0.8},
+                      {"house": "h2", "n_pred_rooms": 19, "ok": False}, {"house": "h3", "n_pred_rooms": 2}]}
+    diffs = house_differences(old, new)
+    assert diffs == [{"house": "h1", "fields": {"n_pred_rooms": [14, 13]}},
+                     {"house": "h2", "fields": {"n_pred_rooms": [18, 19]}}]
+    assert house_differences(old, old) == [] and house_differences(None, new) == []
+    report = {"verdict": "reproduced", "n_same": 1, "n_within_tolerance": 0, "n_not_reproduced": 0, "n_timings": 0,
+              "figures": [], "houses_differ": [{"step": "bench topology", **d} for d in diffs]}
+    md = report_markdown(report, "x86_64")
+    assert "| bench topology | h1 | `n_pred_rooms` 14 -> 13 |" in md and md.startswith("# Reproduction: reproduced")
