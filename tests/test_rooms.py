@@ -23,32 +23,32 @@ def _outer(w: float, h: float) -> list[Wall]:
     return [Wall(f"o{i}", corners[i], corners[(i + 1) % 4]) for i in range(4)]
 
 
-def jog_with_wardrobe_scene(wardrobe: bool = True) -> Scene:
+def jog_with_cabinet_scene(cabinet: bool = True) -> Scene:
     """An L-shaped bedroom a = [0, 8] x [0, 2.5] + [0, 2.5] x [2.5, 4] below an L-shaped living
     room b; the boundary between them jogs (y = 2.5 from x = 2.5 to 8, a 1 m door at x = 5; x = 2.5
-    from y = 2.5 to 4; y = 4 from x = 0 to 2.5). A low cabinet (0.5 m: its top seen, a solid block) stands in a, flush against the jog's
-    whole length: wall and wardrobe are one occupied block, too thick for a wall piece (ProcTHOR
-    tuning house 1045)."""
+    from y = 2.5 to 4; y = 4 from x = 0 to 2.5). A low cabinet (0.5 m: its top is seen, a solid
+    block) stands in a, flush against the jog's whole length: wall and cabinet are one occupied
+    block, too thick for a wall piece (ProcTHOR tuning house 1045, a bed there)."""
     walls = _outer(8, 6) + [Wall("s", (2.5, 2.5), (8, 2.5), holes=[(2.0, 3.0, 0.0, 2.1)]),
                             Wall("j", (2.5, 2.5), (2.5, 4)), Wall("n", (0, 4), (2.5, 4))]
     rooms = [Room("a", "bedroom", [(0, 0), (8, 0), (8, 2.5), (2.5, 2.5), (2.5, 4), (0, 4)]),
              Room("b", "living room", [(2.5, 2.5), (8, 2.5), (8, 6), (0, 6), (0, 4), (2.5, 4)])]
-    objects = [SceneObject(1, "cabinet", "a", [2.05, 3.25, 0.0], 0.0, [0.8, 1.4, 0.5])] if wardrobe else []
-    return Scene("jog_wardrobe", rooms, walls, [Door("d", np.array([5.0, 2.5]), 1.0, 0.0, ("a", "b"), "s")], objects)
+    objects = [SceneObject(1, "cabinet", "a", [2.05, 3.25, 0.0], 0.0, [0.8, 1.4, 0.5])] if cabinet else []
+    return Scene("jog_cabinet", rooms, walls, [Door("d", np.array([5.0, 2.5]), 1.0, 0.0, ("a", "b"), "s")], objects)
 
 
 @pytest.mark.parametrize("seed", [0, 1])
-def test_a_wall_behind_a_wardrobe_flush_against_it_still_parts_two_rooms(seed):
-    occ, topo, sc = _segmented(jog_with_wardrobe_scene(), seed)
+def test_a_wall_behind_furniture_flush_against_it_still_parts_two_rooms(seed):
+    occ, topo, sc = _segmented(jog_with_cabinet_scene(), seed)
     assert len(topo.region_ids) == 2 and sc["merged_n_matched_rooms"] == 2
     assert sc["n_pred_doors"] == 1 and sc["n_matched_doors"] == 1
-    # without the hidden-wall step the wardrobe joins the two rooms (what 1045 showed)
+    # without the hidden-wall step the cabinet joins the two rooms (what 1045 showed)
     off = TopologyConfig(segmentation=replace(RoomSegConfig(), hidden_wall_max_length=0.0))
     assert len(build_topology(occ, config=off).region_ids) == 1
 
 
 def test_hidden_walls_leave_a_room_without_such_furniture_as_it_was():
-    occ = scan_occupancy(jog_with_wardrobe_scene(wardrobe=False), n_poses=60, seed=0)
+    occ = scan_occupancy(jog_with_cabinet_scene(cabinet=False), n_poses=60, seed=0)
     off = TopologyConfig(segmentation=replace(RoomSegConfig(), hidden_wall_max_length=0.0))
     on, plain = build_topology(occ), build_topology(occ, config=off)
     assert len(on.region_ids) == len(plain.region_ids) == 2

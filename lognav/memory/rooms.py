@@ -106,9 +106,9 @@ class RoomSegConfig:
     closets, pantries and toilets of 0.5-1.5 m^2 are rooms with a door of their own."""
     hidden_wall_max_length: float = 3.0
     """A straight occupied run from the end of a wall between rooms to another such wall, up to
-    this long, is a wall too [m], however thick: the wall behind a wardrobe that stands flush
-    against it (the wall and the wardrobe are one occupied block, too thick for a wall piece), where
-    the boundary between two rooms jogs. 0 disables it."""
+    this long, is a wall too [m], however thick: the wall behind furniture that stands flush
+    against it (a bed, a table: wall and furniture are one occupied block, too thick for a wall
+    piece), where the boundary between two rooms jogs. 0 disables it."""
     merge_doorless: bool = True
     """Merge regions that no doorway leads into with the neighbour they touch most."""
     merge_contact: float = 0.8
@@ -435,6 +435,7 @@ def _doorway_gaps(pieces, occ: np.ndarray, free: np.ndarray, res: float, cfg: Ro
     end = max(1, int(round(0.2 / res)))
     min_end = max(1, end // 2)
     cross = max(1, int(round(cfg.crossing_wall_length / res)))
+    occ_or_tall = occ | tall if tall is not None else None
     corner_len = max(1, int(round(cfg.corner_door_wall_length / res)))
     gaps = []
     for r0, r1, c0, c1 in pieces:
@@ -478,7 +479,7 @@ def _doorway_gaps(pieces, occ: np.ndarray, free: np.ndarray, res: float, cfg: Ro
                     continue
                 # (the wall may turn into a doorway at once: the lintel over it turns the corner;
                 # a door's width of it, more than a wall's own overhead spread)
-                if tall is not None and _corner_end(occ | tall, r0, r1, start - step, -step, min_gap):
+                if occ_or_tall is not None and _corner_end(occ_or_tall, r0, r1, start - step, -step, min_gap):
                     continue
             # both jambs reach above door height (furniture seen from both sides does not)
             if tall is not None and cfg.jamb_min_tall > 0 and min(
