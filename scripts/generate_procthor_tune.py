@@ -10,7 +10,7 @@ a Unity binary fetched from the network); run it in a virtual environment of its
 
     python3 -m venv /tmp/procthor-gen
     /tmp/procthor-gen/bin/pip install -r scripts/procthor_tune.requirements.txt
-    /tmp/procthor-gen/bin/python scripts/generate_procthor_tune.py --seeds 1000-1047
+    /tmp/procthor-gen/bin/python scripts/generate_procthor_tune.py --seeds 1000-1085,1087-1095
 
 Stand-ins, written into ``data/procthor_tune/SOURCE.md``: the generator asks the AI2-THOR
 simulator for the meshes of furniture groups to test them for collision; here each asset is its
@@ -130,7 +130,7 @@ def generate(seed: int, room_spec: str) -> dict:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--seeds", default="1000-1047", help="seeds, e.g. 1000-1047 or 1,5,9")
+    parser.add_argument("--seeds", default="1000-1085,1087-1095", help="seeds, e.g. 1000-1047 or 1,5,9")
     parser.add_argument("--room-spec", default="4-room", help="ProcTHOR-10k room spec id")
     parser.add_argument("--out", default=str(ROOT / "data" / "procthor_tune"))
     args = parser.parse_args(argv)

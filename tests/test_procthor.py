@@ -149,12 +149,12 @@ def test_every_room_is_reachable_by_the_agent(houses):
 
 
 def test_tuning_houses_are_the_generators_own_and_not_the_shipped_ones(houses):
-    """data/procthor_tune: 48 houses of the shipped ones' room spec, in their schema, importing
+    """data/procthor_tune: 95 houses of the shipped ones' room spec, in their schema, importing
     without a warning, every room reachable, and no floor plan of the evaluation houses."""
     from lognav.scenes.procedural import unreachable_rooms
 
     paths = procthor_houses("tune")
-    assert [p.stem for p in paths] == [f"house_{seed}" for seed in range(1000, 1048)]
+    assert [p.stem for p in paths] == [f"house_{seed}" for seed in range(1000, 1096) if seed != 1086]
     shipped_plans = {json.dumps([r["floorPolygon"] for r in raw["rooms"]]) for _, raw in houses.values()}
     for path in paths:
         raw = json.loads(path.read_text())

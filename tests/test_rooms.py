@@ -55,6 +55,29 @@ def test_hidden_walls_leave_a_room_without_such_furniture_as_it_was():
     assert len(on.entrance_ids) == len(plain.entrance_ids) == 1
 
 
+def jog_to_outer_wall_scene() -> Scene:
+    """An L-shaped bedroom a = [0, 8] x [0, 2.5] + [0, 2.5] x [2.5, 5] beside a living room
+    b = [2.5, 8] x [2.5, 5]; the boundary between them jogs (y = 2.5 from x = 2.5 to 8, a 1 m door
+    at x = 5; x = 2.5 from y = 2.5 up to the outer wall y = 5). A bed (0.6 m: its top is seen)
+    stands in a, flush against the jog's wall, which ends at the house's outer wall, seen from one
+    side only (ProcTHOR tuning house 1063)."""
+    walls = _outer(8, 5) + [Wall("s", (2.5, 2.5), (8, 2.5), holes=[(2.0, 3.0, 0.0, 2.1)]),
+                            Wall("j", (2.5, 2.5), (2.5, 5))]
+    rooms = [Room("a", "bedroom", [(0, 0), (8, 0), (8, 2.5), (2.5, 2.5), (2.5, 5), (0, 5)]),
+             Room("b", "living room", [(2.5, 2.5), (8, 2.5), (8, 5), (2.5, 5)])]
+    objects = [SceneObject(1, "bed", "a", [1.5, 3.7, 0.0], 0.0, [1.9, 2.0, 0.6])]
+    return Scene("jog_outer", rooms, walls, [Door("d", np.array([5.0, 2.5]), 1.0, 0.0, ("a", "b"), "s")], objects)
+
+
+@pytest.mark.parametrize("seed", [0, 2, 3])
+def test_a_wall_behind_furniture_that_ends_at_the_outer_wall_still_parts_two_rooms(seed):
+    occ, topo, sc = _segmented(jog_to_outer_wall_scene(), seed)
+    assert len(topo.region_ids) == 2 and sc["merged_n_matched_rooms"] == 2
+    assert sc["n_pred_doors"] == 1 and sc["n_matched_doors"] == 1
+    off = TopologyConfig(segmentation=replace(RoomSegConfig(), hidden_wall_max_length=0.0))
+    assert len(build_topology(occ, config=off).region_ids) == 1
+
+
 def l_bedroom_scene() -> Scene:
     """A bathroom [0, 2] x [0, 3], an L-shaped bedroom [0, 4] x [3, 6] + [2, 4] x [0, 3] and a
     living room [4, 7] x [0, 6]. The bathroom's door (1.95 m) fills most of its wall to the

@@ -105,10 +105,10 @@ class RoomSegConfig:
     """A region that a doorway from another region leads into stays a room down to this area [m^2]:
     closets, pantries and toilets of 0.5-1.5 m^2 are rooms with a door of their own."""
     hidden_wall_max_length: float = 3.0
-    """A straight occupied run from the end of a wall between rooms to another such wall, up to
-    this long, is a wall too [m], however thick: the wall behind furniture that stands flush
-    against it (a bed, a table: wall and furniture are one occupied block, too thick for a wall
-    piece), where the boundary between two rooms jogs. 0 disables it."""
+    """A straight occupied run from the end of a wall between rooms to another wall (between rooms
+    or the outer wall), up to this long, is a wall too [m], however thick: the wall behind
+    furniture that stands flush against it (a bed, a table: wall and furniture are one occupied
+    block, too thick for a wall piece), where the boundary between two rooms jogs. 0 disables it."""
     merge_doorless: bool = True
     """Merge regions that no doorway leads into with the neighbour they touch most."""
     merge_contact: float = 0.8
@@ -679,21 +679,24 @@ def _find_structure(grid: np.ndarray, res: float, cfg: RoomSegConfig, lintel: np
             for c, step in ((c1 + 1, 1), (c0 - 1, -1)):
                 _extend_line(w, o, f, ins, perp, r0, r1, c, step)
     if cfg.hidden_wall_max_length > 0:
-        found = strong.copy()
-        _hidden_walls(pieces_h, occ, inside, found, walls, strong, res, cfg)
-        _hidden_walls(pieces_v, occ.T, inside.T, found.T, walls.T, strong.T, res, cfg)
+        found, weak = strong.copy(), walls.copy()
+        _hidden_walls(pieces_h, occ, inside, found, weak, walls, strong, res, cfg)
+        _hidden_walls(pieces_v, occ.T, inside.T, found.T, weak.T, walls.T, strong.T, res, cfg)
     return _Structure(occ, free, inside, walls, strong, gaps)
 
 
-def _hidden_walls(pieces, occ, inside, found, walls, strong, res: float, cfg: RoomSegConfig) -> None:
-    """Mark the walls hidden in furniture that joins two walls between rooms (stage 1, in place).
+def _hidden_walls(pieces, occ, inside, found, weak, walls, strong, res: float, cfg: RoomSegConfig) -> None:
+    """Mark the walls hidden in furniture that joins a wall between rooms to another wall (stage 1, in place).
 
     From each end of a horizontal wall seen from both sides (``pieces``), walk up and down one of
-    its last three columns through occupied cells; a walk that reaches another wall between rooms
-    (``found``, the strong walls before this step) after ``wall_min_length`` to
-    ``hidden_wall_max_length`` marks its column as a wall between rooms in ``walls`` and ``strong``
-    (views: the transposed arrays for vertical pieces). Walls form one network, so an occupied run
-    that links two of them end to end is one as well, whatever stands against it.
+    its last three columns through occupied cells inside the house, up to a wall between rooms
+    (``found``, the strong walls before this step). A walk of ``wall_min_length`` to
+    ``hidden_wall_max_length`` that ends at such a wall or in any other wall (``weak``, the walls
+    before this step: the house's outer wall, where a jog ends there) marks its column as a wall
+    between rooms in ``walls`` and ``strong`` (views: the transposed arrays for vertical pieces).
+    Walls form one network, so an occupied run that links two of them end to end is one as well,
+    whatever stands against it. The walk goes on through wall pieces seen from one side only:
+    furniture's own edges can look like those.
     """
     rows, cols = occ.shape
     min_len = max(2, int(round(cfg.wall_min_length / res)))
@@ -711,7 +714,9 @@ def _hidden_walls(pieces, occ, inside, found, walls, strong, res: float, cfg: Ro
                     while 0 <= r < rows and n <= max_len and occ[r, c] and inside[r, c] and not found[r, c]:
                         r += direction
                         n += 1
-                    if min_len <= n <= max_len and 0 <= r < rows and found[r, c]:
+                    at_wall = 0 <= r < rows and (found[r, c] or weak[r, c])
+                    in_wall = n > 0 and weak[r - direction, c]
+                    if min_len <= n <= max_len and (at_wall or in_wall):
                         lo, hi = sorted((start, r - direction))
                         walls[lo:hi + 1, c] = True
                         strong[lo:hi + 1, c] = True
