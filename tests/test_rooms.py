@@ -69,6 +69,7 @@ def jog_to_outer_wall_scene() -> Scene:
     return Scene("jog_outer", rooms, walls, [Door("d", np.array([5.0, 2.5]), 1.0, 0.0, ("a", "b"), "s")], objects)
 
 
+# seed 1's scan parts the two rooms even without the step, so it would not test it
 @pytest.mark.parametrize("seed", [0, 2, 3])
 def test_a_wall_behind_furniture_that_ends_at_the_outer_wall_still_parts_two_rooms(seed):
     occ, topo, sc = _segmented(jog_to_outer_wall_scene(), seed)

@@ -679,20 +679,20 @@ def _find_structure(grid: np.ndarray, res: float, cfg: RoomSegConfig, lintel: np
             for c, step in ((c1 + 1, 1), (c0 - 1, -1)):
                 _extend_line(w, o, f, ins, perp, r0, r1, c, step)
     if cfg.hidden_wall_max_length > 0:
-        found, weak = strong.copy(), walls.copy()
-        _hidden_walls(pieces_h, occ, inside, found, weak, walls, strong, res, cfg)
-        _hidden_walls(pieces_v, occ.T, inside.T, found.T, weak.T, walls.T, strong.T, res, cfg)
+        found, walls_before = strong.copy(), walls.copy()
+        _hidden_walls(pieces_h, occ, inside, found, walls_before, walls, strong, res, cfg)
+        _hidden_walls(pieces_v, occ.T, inside.T, found.T, walls_before.T, walls.T, strong.T, res, cfg)
     return _Structure(occ, free, inside, walls, strong, gaps)
 
 
-def _hidden_walls(pieces, occ, inside, found, weak, walls, strong, res: float, cfg: RoomSegConfig) -> None:
+def _hidden_walls(pieces, occ, inside, found, walls_before, walls, strong, res: float, cfg: RoomSegConfig) -> None:
     """Mark the walls hidden in furniture that joins a wall between rooms to another wall (stage 1, in place).
 
     From each end of a horizontal wall seen from both sides (``pieces``), walk up and down one of
     its last three columns through occupied cells inside the house, up to a wall between rooms
     (``found``, the strong walls before this step). A walk of ``wall_min_length`` to
-    ``hidden_wall_max_length`` that ends at such a wall or in any other wall (``weak``, the walls
-    before this step: the house's outer wall, where a jog ends there) marks its column as a wall
+    ``hidden_wall_max_length`` that ends at such a wall or in any other wall (``walls_before``, every
+    wall before this step: the house's outer wall too, where a jog ends there) marks its column as a wall
     between rooms in ``walls`` and ``strong`` (views: the transposed arrays for vertical pieces).
     Walls form one network, so an occupied run that links two of them end to end is one as well,
     whatever stands against it. The walk goes on through wall pieces seen from one side only:
@@ -714,8 +714,8 @@ def _hidden_walls(pieces, occ, inside, found, weak, walls, strong, res: float, c
                     while 0 <= r < rows and n <= max_len and occ[r, c] and inside[r, c] and not found[r, c]:
                         r += direction
                         n += 1
-                    at_wall = 0 <= r < rows and (found[r, c] or weak[r, c])
-                    in_wall = n > 0 and weak[r - direction, c]
+                    at_wall = 0 <= r < rows and (found[r, c] or walls_before[r, c])
+                    in_wall = n > 0 and walls_before[r - direction, c]
                     if min_len <= n <= max_len and (at_wall or in_wall):
                         lo, hi = sorted((start, r - direction))
                         walls[lo:hi + 1, c] = True
