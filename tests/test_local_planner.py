@@ -23,6 +23,8 @@ from lognav.planning.local_planner import (
 from lognav.planning.train_local import (
     LocalTrainConfig,
     imperative_loss,
+    make_samples,
+    on_policy_samples,
     train_local_planner,
 )
 from lognav.sim.camera import Camera, CameraConfig, camera_pose
@@ -140,7 +142,45 @@ def test_training_is_seeded_and_reproduces_the_weights():
     a = train_local_planner(cfg, small, weights_path=None, log_path=None, progress=False)
     b = train_local_planner(cfg, small, weights_path=None, log_path=None, progress=False)
     assert a["weights_sha256"] == b["weights_sha256"]
-    assert a["n_train"] == 12 and len(a["history"]) == 2
+    assert a["n_train"] == 12 and len(a["history"]) == 2 and a["dagger"] == []
+
+
+def test_on_policy_samples_are_the_states_the_network_drives_through():
+    from lognav.scenes.navigability import NavGrid
+    from lognav.scenes.procedural import generate_house
+    from lognav.seeds import TRAIN_HOUSE_SEEDS
+
+    cfg = replace(LocalTrainConfig(), survey_places=6, dagger_problems_per_house=3, dagger_max_steps=6)
+    planner = LocalPlanner.load()
+    seed = TRAIN_HOUSE_SEEDS[0]
+    samples, drives = on_policy_samples(seed, planner, cfg)
+    n = len(samples["goal"])
+    assert drives["problems"] == 3 and 0 <= drives["reached"] + drives["collisions"] <= 3
+    assert 3 <= n <= 3 * 6  # the first state of every drive, at most one per step
+    pcfg = planner.config
+    assert samples["depth"].shape == (n, pcfg.depth_height, pcfg.depth_width)
+    assert samples["sd"].shape[1:] == make_samples(seed, replace(cfg, samples_per_house=1), pcfg, 1)["sd"].shape[1:]
+    assert np.all(np.linalg.norm(samples["goal"], axis=1) > 0.5)  # the straight last stretch is not planned
+    grid = NavGrid(generate_house(seed))
+    assert all(grid.is_traversable(p[:2]) for p in samples["pose"])  # drives stop where they would collide
+    again, _ = on_policy_samples(seed, planner, cfg)
+    assert np.array_equal(again["pose"], samples["pose"])
+    other, _ = on_policy_samples(seed, planner, cfg, round_index=1)  # each round draws its own problems
+    assert not np.array_equal(other["pose"][:1], samples["pose"][:1])
+
+
+def test_a_dagger_round_adds_the_driven_states_and_retrains_reproducibly():
+    cfg = replace(LocalTrainConfig(), train_houses=1, tune_houses=1, samples_per_house=12, survey_places=4, epochs=2,
+                  batch_size=8, dagger_rounds=1, dagger_problems_per_house=2, dagger_max_steps=4)
+    small = replace(LocalPlannerConfig(), channels=(4, 4, 4, 4))
+    a = train_local_planner(cfg, small, weights_path=None, log_path=None, progress=False)
+    b = train_local_planner(cfg, small, weights_path=None, log_path=None, progress=False)
+    assert a["weights_sha256"] == b["weights_sha256"]
+    (round_1,) = a["dagger"]
+    assert round_1["drives"]["problems"] == 2 and 2 <= round_1["n_added"] <= 8
+    assert a["n_train"] == 12 + round_1["n_added"] == round_1["n_train"]
+    without = train_local_planner(replace(cfg, dagger_rounds=0), small, weights_path=None, log_path=None, progress=False)
+    assert without["weights_sha256"] != a["weights_sha256"]
 
 
 def test_astar_goes_round_a_box_it_sees():
@@ -161,31 +201,3 @@ def test_astar_goes_round_a_box_it_sees():
     outside_x = np.maximum(np.maximum(2.7 - world[:, 0], world[:, 0] - 3.3), 0.0)
     outside_y = np.maximum(np.maximum(1.5 - world[:, 1], world[:, 1] - 2.5), 0.0)
     assert np.hypot(outside_x, outside_y).min() > EMBODIMENT.radius
-
-
-def test_advance_cuts_the_polyline_at_the_distance():
-    from lognav.bench.planner import advance
-
-    path = np.array([[1.0, 0.0], [1.0, 1.0]])
-    assert np.allclose(advance(path, (0.0, 0.0), 0.5), [[0.5, 0.0]])
-    assert np.allclose(advance(path, (0.0, 0.0), 1.5), [[1.0, 0.0], [1.0, 0.5]])
-    assert np.allclose(advance(path, (0.0, 0.0), 9.0), path)  # a shorter path ends where it ends
-    assert advance(np.zeros((0, 2)), (0.0, 0.0), 1.0).shape == (0, 2)
-
-
-def test_closed_loop_drives_round_a_box_on_live_depth():
-    from lognav.bench.planner import drive_closed_loop
-    from lognav.scenes.model import SceneObject
-    from lognav.scenes.navigability import NavGrid
-
-    box = SceneObject(1, "cabinet", "r", np.array([3.0, 2.0, 0.0]), 0.0, np.array([0.6, 1.0, 0.9]))
-    scene = box_room_scene(width=6.0, depth=4.0, objects=[box])
-    planner = LocalPlanner.load()
-    cam = Camera(scene, CameraConfig(width=planner.config.depth_width, height=planner.config.depth_height))
-    grid = NavGrid(scene)
-    out = drive_closed_loop(planner, cam, grid, (1.0, 2.0, 0.0), np.array([5.0, 2.0]))
-    assert out["reached"] and out["collision_free"]
-    assert 4.0 < out["driven_m"] < 6.0 and out["steps"] <= 24  # round the box, not a wander
-    # a goal behind the wall cannot be reached: the loop ends at its step limit or on a collision
-    blocked = drive_closed_loop(planner, cam, grid, (1.0, 2.0, 0.0), np.array([7.0, 2.0]), max_steps=30)
-    assert not blocked["reached"]

@@ -17,12 +17,10 @@ learned planner's resolution and the same goal in the robot frame. Scored agains
   fear: it accepts every path it finds);
 * ``reached``: the path ends within ``reach_tolerance`` of the goal (iPlanner's 0.25 m);
 * ``ms_per_call``: median wall time of one call on one thread (depth in, dense path out);
-* ``driven_*`` (closed loop, how the executor uses a local planner): from the same start, each
-  control step renders a new frame, plans to the goal on it and drives :attr:`ExecutorConfig.step_m
-  <lognav.planning.executor.ExecutorConfig.step_m>` along the path (turning to the goal first when
-  it is more than ``view_half_angle_deg`` off the heading and driving the last ``straight_within``
-  in a straight line, as the executor does), until the robot is
-  within ``goal_tolerance`` of the goal, collides (the driven segment leaves the true navigable
+* ``driven_*`` (closed loop, how the executor uses a local planner:
+  :func:`lognav.planning.closed_loop.drive_closed_loop`): from the same start, each control step
+  renders a new frame, plans to the goal on it and drives one step along the path until the robot
+  is within ``goal_tolerance`` of the goal, collides (the driven segment leaves the true navigable
   grid) or runs out of steps: ``driven_collision_free`` (no collision on the way), ``driven_reached``
   (the goal reached without one), ``driven_steps`` (mean steps of the reached). Nothing else of the
   executor (no live map, no fear threshold, no fallback) takes part.
@@ -38,10 +36,9 @@ from tqdm.auto import tqdm
 
 from ..determinism import torch_threads
 from ..embodiment import EMBODIMENT
-from ..grid import wrap_angle
 from ..planning.classical import ClassicalPlanner
-from ..planning.executor import ExecutorConfig
-from ..planning.local_planner import LocalPlanner, robot_to_world, world_to_robot
+from ..planning.closed_loop import drive_closed_loop, path_collision_free
+from ..planning.local_planner import LocalPlanner, robot_to_world
 from ..provenance import provenance, write_json
 from ..scenes.navigability import NavGrid
 from ..scenes.procedural import generate_house
@@ -76,86 +73,14 @@ def local_problems(scene, grid: NavGrid, n: int, rng, goal_range=(1.0, 4.0), bea
     return out
 
 
-def path_collision_free(grid: NavGrid, path_world: np.ndarray, start_xy, step: float = 0.02,
-                        horizon: float = np.inf) -> bool:
-    """Whether the polyline start -> path stays on the navigable grid (checked every ``step`` [m])
-    over its first ``horizon`` metres."""
-    pts = np.vstack([np.asarray(start_xy, float)[:2], path_world])
-    travelled = 0.0
-    for a, b in zip(pts[:-1], pts[1:]):
-        seg = float(np.linalg.norm(b - a))
-        n = max(1, int(np.ceil(seg / step)))
-        for t in np.linspace(0, 1, n + 1)[1:]:
-            if travelled + t * seg > horizon:
-                return True
-            if not grid.is_traversable(a + (b - a) * t):
-                return False
-        travelled += seg
-    return True
-
-
-def advance(path_world: np.ndarray, start_xy, distance: float) -> np.ndarray:
-    """(m, 2) float [m]: the points of the polyline start -> ``path_world`` up to ``distance``
-    along it, the last one where it ends (start excluded; empty for an empty path)."""
-    out, here, left = [], np.asarray(start_xy, float)[:2], float(distance)
-    for p in np.asarray(path_world, float).reshape(-1, 2):
-        d = float(np.linalg.norm(p - here))
-        if d < 1e-9:
-            continue
-        if d >= left:
-            out.append(here + (p - here) * (left / d))
-            break
-        out.append(p)
-        here, left = p, left - d
-    return np.asarray(out, float).reshape(-1, 2)
-
-
-def drive_closed_loop(planner, camera: Camera, grid: NavGrid, pose, goal_world, config: ExecutorConfig | None = None,
-                      max_steps: int = 40) -> dict:
-    """Drive a local planner on live depth from ``pose`` (x, y, yaw) to ``goal_world`` (2,) [m]:
-    see ``driven_*`` in the module docstring.
-
-    Returns
-    -------
-    dict: ``collision_free`` and ``reached`` (bool), ``steps`` (int), ``driven_m`` (float [m])
-    """
-    cfg = config or ExecutorConfig()
-    xy, yaw = np.array(pose[:2], float), float(pose[2])
-    goal_world = np.asarray(goal_world, float)
-    driven, steps = 0.0, max_steps
-    for step in range(max_steps):
-        if np.linalg.norm(goal_world - xy) <= cfg.goal_tolerance:
-            return {"collision_free": True, "reached": True, "steps": step, "driven_m": round(driven, 3)}
-        bearing = wrap_angle(float(np.arctan2(*(goal_world - xy)[::-1])) - yaw)
-        if abs(bearing) > np.deg2rad(cfg.view_half_angle_deg):
-            yaw = wrap_angle(yaw + bearing)
-        depth = camera.render(camera_pose(xy[0], xy[1], yaw, EMBODIMENT.camera_height)).depth
-        plan = planner.plan(depth, world_to_robot(goal_world, xy, yaw)[0])
-        path = robot_to_world(plan.path, xy, yaw)
-        if np.linalg.norm(goal_world - xy) <= cfg.straight_within:
-            # the executor's last stretch: a straight line (the network is trained on goals 1-4 m
-            # ahead, not on one under its first keypoint)
-            path = goal_world[None]
-        stretch = advance(path, xy, cfg.step_m)
-        if not len(stretch):  # a path of zero length: the planner stays where it is
-            steps = step + 1
-            break
-        if not path_collision_free(grid, stretch, xy):
-            return {"collision_free": False, "reached": False, "steps": step + 1, "driven_m": round(driven, 3)}
-        last = stretch[-2] if len(stretch) > 1 else xy
-        driven += float(np.linalg.norm(np.diff(np.vstack([xy, stretch]), axis=0), axis=1).sum())
-        yaw = float(np.arctan2(*(stretch[-1] - last)[::-1]))
-        xy = stretch[-1]
-    reached = bool(np.linalg.norm(goal_world - xy) <= cfg.goal_tolerance)
-    return {"collision_free": True, "reached": reached, "steps": steps, "driven_m": round(driven, 3)}
-
-
 def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_per_house: int = 50, reach_tolerance: float = 0.25,
-        seed: int = 0, closed_loop: bool = True) -> dict:
+        seed: int = 0, closed_loop: bool = True, weights=None) -> dict:
     """Score both planners on local problems of ``seeds`` houses and write ``planner.json``
-    (``closed_loop``: also drive each problem on live depth, the ``driven_*`` figures)."""
+    (``closed_loop``: also drive each problem on live depth, the ``driven_*`` figures; ``weights``:
+    another weights file of the learned planner than the shipped one, e.g. a training experiment's,
+    scored on TUNE houses)."""
     t_start = time.perf_counter()
-    learned = LocalPlanner.load()
+    learned = LocalPlanner.load(weights)
     cfg = learned.config
     records = []
     with torch_threads(1):
@@ -206,6 +131,7 @@ def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES, n_per_house: i
     payload = {**figures, "records": records,
                "provenance": provenance(config={"n_per_house": n_per_house, "reach_tolerance_m": reach_tolerance,
                                                 "planner": learned.metadata, "threads": 1,
+                                                "weights": str(weights) if weights else "shipped",
                                                 "closed_loop": closed_loop},
                                         seeds={"houses": [int(s) for s in seeds], "problems": seed},
                                         durations={"total": round(time.perf_counter() - t_start, 2)})}

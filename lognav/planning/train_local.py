@@ -66,6 +66,7 @@ from .local_planner import (
     LocalPlannerNet,
     normalise_depth,
     path_samples,
+    robot_to_world,
 )
 
 DEFAULT_LOG = WEIGHTS_PATH.with_name("local_planner_log.json")
@@ -126,6 +127,15 @@ class LocalTrainConfig:
     safe_distance: float = EMBODIMENT.radius + SAFETY_MARGIN
     """Distance the path should keep from anything not observed free [m]: the robot radius plus
     the margin of the A* baseline's clearance."""
+    dagger_rounds: int = 0
+    """Rounds of on-policy data (DAgger, Ross et al. 2011, with the imperative loss in place of an
+    expert; :func:`on_policy_samples`): after training, the network drives local problems of the
+    training houses in closed loop, the states it visits join the samples, and it is trained again
+    from scratch on all of them. 0: the shipped weights, trained on the sampled poses only."""
+    dagger_problems_per_house: int = 20
+    """Local problems per training house driven in each on-policy round."""
+    dagger_max_steps: int = 40
+    """Control steps of one on-policy drive (``lognav bench planner``'s limit)."""
     seed: int = 0
     """Seed of the data (poses, goals, survey) and of the initialisation and batch order."""
 
@@ -165,12 +175,15 @@ def robot_patch(sd: np.ndarray, occ: OccupancyMap, pose, config: LocalTrainConfi
     return ndimage.map_coordinates(sd, [frac[..., 1], frac[..., 0]], order=1, mode="constant", cval=-1.0).astype(np.float32)
 
 
-def _local_problem(patch: np.ndarray, goal, config: LocalTrainConfig) -> bool:
-    """Whether a path of at most ``detour`` x the straight line joins the robot and ``goal`` on the patch."""
+def _local_problem(patch: np.ndarray, goal, config: LocalTrainConfig, free_start: bool = False) -> bool:
+    """Whether a path of at most ``detour`` x the straight line joins the robot and ``goal`` on the patch
+    (``free_start``: the robot's own cell counts as free, for a robot that drove near an obstacle)."""
     r = config.patch_resolution
     x0, _, y0, _ = config.patch_extent
     ok = patch > EMBODIMENT.radius
     start = (int((0 - y0) / r), int((0 - x0) / r))
+    if free_start:
+        ok[start] = True
     end = (int((goal[1] - y0) / r), int((goal[0] - x0) / r))
     if not (0 <= end[0] < ok.shape[0] and 0 <= end[1] < ok.shape[1]) or not (ok[start] and ok[end]):
         return False
@@ -186,33 +199,108 @@ def make_samples(seed: int, config: LocalTrainConfig, planner: LocalPlannerConfi
     dict of arrays: ``depth`` (n, h, w) float32 normalised, ``goal`` (n, 2) robot frame [m],
     ``sd`` (n, ny, nx) float32 robot-frame signed distance [m], ``pose`` (n, 3) world [m, rad]
     """
-    scene = generate_house(seed)
-    grid = NavGrid(scene)
-    rng = np.random.default_rng([config.seed, seed])
-    occ = survey_map(scene, grid, rng, config)
-    sd = signed_distance(occ)
-    camera = Camera(scene, CameraConfig(width=planner.depth_width, height=planner.depth_height))
-    cells = np.argwhere(sd > config.clearance)
+    house = _HouseSurvey(seed, config)
+    rng = house.rng
+    camera = Camera(house.scene, CameraConfig(width=planner.depth_width, height=planner.depth_height))
     out = {"depth": [], "goal": [], "sd": [], "pose": []}
     tries = 0
-    while len(out["goal"]) < n and tries < 30 * n and len(cells):
+    while len(out["goal"]) < n and tries < 30 * n and len(house.cells):
         tries += 1
-        xy = occ.frame.to_world(cells[rng.integers(len(cells))])[0]
-        if not grid.is_traversable(xy):  # the camera must not stand inside furniture the survey missed
-            continue
-        pose = (float(xy[0]), float(xy[1]), float(rng.uniform(-np.pi, np.pi)))
-        dist = rng.uniform(*config.goal_range)
-        bearing = np.deg2rad(rng.uniform(-config.goal_bearing_deg, config.goal_bearing_deg))
-        goal = np.array([dist * np.cos(bearing), dist * np.sin(bearing)])
-        patch = robot_patch(sd, occ, pose, config)
-        if not _local_problem(patch, goal, config):
+        pose, goal, patch = house.draw_problem(rng)
+        if patch is None:
             continue
         obs = camera.render(camera_pose(pose[0], pose[1], pose[2], EMBODIMENT.camera_height))
         out["depth"].append(normalise_depth(obs.depth, planner))
         out["goal"].append(goal.astype(np.float32))
         out["sd"].append(patch)
         out["pose"].append(pose)
+    return _stack(out)
+
+
+def _stack(out: dict) -> dict:
     return {k: np.asarray(v, np.float32) for k, v in out.items()}
+
+
+class _HouseSurvey:
+    """One training house, its survey map and signed distance, and the rng that drew the survey
+    (drawing on from it gives :func:`make_samples`'s samples)."""
+
+    def __init__(self, seed: int, config: LocalTrainConfig):
+        self.config = config
+        self.scene = generate_house(seed)
+        self.grid = NavGrid(self.scene)
+        self.rng = np.random.default_rng([config.seed, seed])
+        self.occ = survey_map(self.scene, self.grid, self.rng, config)
+        self.sd = signed_distance(self.occ)
+        self.cells = np.argwhere(self.sd > config.clearance)
+
+    def draw_problem(self, rng) -> tuple:
+        """A pose (x, y, yaw) on the surveyed free space, a goal (2,) robot frame [m] and its
+        robot-frame signed-distance patch, or ``None`` as the patch where the draw is no local problem."""
+        cfg = self.config
+        xy = self.occ.frame.to_world(self.cells[rng.integers(len(self.cells))])[0]
+        if not self.grid.is_traversable(xy):  # the camera must not stand inside furniture the survey missed
+            return None, None, None
+        pose = (float(xy[0]), float(xy[1]), float(rng.uniform(-np.pi, np.pi)))
+        dist = rng.uniform(*cfg.goal_range)
+        bearing = np.deg2rad(rng.uniform(-cfg.goal_bearing_deg, cfg.goal_bearing_deg))
+        goal = np.array([dist * np.cos(bearing), dist * np.sin(bearing)])
+        patch = robot_patch(self.sd, self.occ, pose, cfg)
+        return pose, goal, (patch if _local_problem(patch, goal, cfg) else None)
+
+
+def on_policy_samples(seed: int, planner: LocalPlanner, config: LocalTrainConfig, round_index: int = 0) -> tuple[dict, dict]:
+    """Samples at the states the network itself visits on one training house (DAgger's data).
+
+    ``config.dagger_problems_per_house`` local problems (drawn as :func:`make_samples` draws its
+    samples, from an rng of their own per round) are driven in closed loop on live depth
+    (:func:`lognav.planning.closed_loop.drive_closed_loop`; a drive ends on the goal, on leaving the
+    house's navigable grid or after ``dagger_max_steps``). Every state where the network was asked
+    for a path (goal farther than the executor's straight last stretch) is a sample: its frame, its
+    goal and the cost patch of the survey map around it, so the loss teaches the network on the
+    places its own paths lead to, near the obstacles it brushed included.
+
+    Returns
+    -------
+    samples : dict of arrays, as :func:`make_samples`
+    drives : dict, ``problems``, ``reached``, ``collisions`` (counts) of the drives
+    """
+    from .closed_loop import drive_closed_loop
+    from .executor import ExecutorConfig
+
+    cfg, pcfg = config, planner.config
+    house = _HouseSurvey(seed, cfg)
+    rng = np.random.default_rng([cfg.seed, seed, 1 + round_index])
+    camera = Camera(house.scene, CameraConfig(width=pcfg.depth_width, height=pcfg.depth_height))
+    executor = ExecutorConfig()
+    out = {"depth": [], "goal": [], "sd": [], "pose": []}
+
+    def keep(pose, goal_robot, depth):
+        if np.linalg.norm(goal_robot) <= executor.straight_within:  # driven straight, not planned
+            return
+        patch = robot_patch(house.sd, house.occ, pose, cfg)
+        if not _local_problem(patch, goal_robot, cfg, free_start=True):
+            return
+        out["depth"].append(normalise_depth(depth, pcfg))
+        out["goal"].append(np.asarray(goal_robot, np.float32))
+        out["sd"].append(patch)
+        out["pose"].append(pose)
+
+    drives = {"problems": 0, "reached": 0, "collisions": 0}
+    tries = 0
+    while drives["problems"] < cfg.dagger_problems_per_house and tries < 30 * cfg.dagger_problems_per_house \
+            and len(house.cells):
+        tries += 1
+        pose, goal, patch = house.draw_problem(rng)
+        if patch is None:
+            continue
+        goal_world = robot_to_world(goal, pose[:2], pose[2])[0]
+        res = drive_closed_loop(planner, camera, house.grid, pose, goal_world, executor,
+                                max_steps=cfg.dagger_max_steps, on_state=keep)
+        drives["problems"] += 1
+        drives["reached"] += int(res["reached"])
+        drives["collisions"] += int(not res["collision_free"])
+    return _stack(out), drives
 
 
 def sample_patch(sd: torch.Tensor, points: torch.Tensor, config: LocalTrainConfig) -> torch.Tensor:
@@ -250,6 +338,47 @@ def build_dataset(seeds, config: LocalTrainConfig, planner: LocalPlannerConfig, 
     return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
 
 
+def _fit(train: dict, tune: dict, cfg: LocalTrainConfig, pcfg: LocalPlannerConfig, progress: bool,
+         desc: str) -> tuple[LocalPlannerNet, list]:
+    """Train a fresh network on ``train`` for ``cfg.epochs``; the epoch with the best loss on
+    ``tune`` is kept. Seeded by ``cfg.seed`` alone, so a rerun on the same data gives the same weights."""
+    torch.manual_seed(cfg.seed)
+    tensors = {k: {n: torch.from_numpy(v[n]) for n in ("depth", "goal", "sd")} for k, v in (("train", train), ("tune", tune))}
+    net = LocalPlannerNet(pcfg)
+    opt = torch.optim.AdamW(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, cfg.epochs)
+    gen = torch.Generator().manual_seed(cfg.seed)
+    history, best, best_state = [], np.inf, None
+    n = len(train["goal"])
+    for epoch in tqdm(range(cfg.epochs), desc=desc, disable=not progress):
+        net.train()
+        order = torch.randperm(n, generator=gen)
+        sums: dict = {}
+        for i in range(0, n, cfg.batch_size):
+            idx = order[i:i + cfg.batch_size]
+            t = tensors["train"]
+            kp, fear = net(t["depth"][idx, None], t["goal"][idx])
+            loss, terms = imperative_loss(kp, fear, t["goal"][idx], t["sd"][idx], cfg)
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            for k, v in {"loss": loss.item(), **terms}.items():
+                sums[k] = sums.get(k, 0.0) + v * len(idx) / n
+        sched.step()
+        net.eval()
+        with torch.no_grad():
+            t = tensors["tune"]
+            kp, fear = net(t["depth"][:, None], t["goal"])
+            vloss, vterms = imperative_loss(kp, fear, t["goal"], t["sd"], cfg)
+        history.append({"epoch": epoch, "train": {k: round(v, 5) for k, v in sums.items()},
+                        "tune": {"loss": round(vloss.item(), 5), **{k: round(v, 5) for k, v in vterms.items()}}})
+        if vloss.item() < best:
+            best, best_state = vloss.item(), {k: v.clone() for k, v in net.state_dict().items()}
+    net.load_state_dict(best_state)
+    net.eval()
+    return net, history
+
+
 def train_local_planner(config: LocalTrainConfig | None = None, planner: LocalPlannerConfig | None = None,
                         weights_path=WEIGHTS_PATH, log_path=DEFAULT_LOG, progress: bool = True) -> dict:
     """Generate the data, train, keep the best validation epoch, write weights and log.
@@ -261,48 +390,34 @@ def train_local_planner(config: LocalTrainConfig | None = None, planner: LocalPl
     """
     cfg = config or LocalTrainConfig()
     pcfg = planner or LocalPlannerConfig()
-    torch.manual_seed(cfg.seed)
     t0 = time.perf_counter()
+    train_seeds = list(TRAIN_HOUSE_SEEDS[:cfg.train_houses])
     with torch_threads(1):  # one thread: the same weights on every rerun and machine
-        train = build_dataset(list(TRAIN_HOUSE_SEEDS[:cfg.train_houses]), cfg, pcfg, "planner data (train houses)")
+        train = build_dataset(train_seeds, cfg, pcfg, "planner data (train houses)")
         tune = build_dataset(list(TUNE_HOUSE_SEEDS[:cfg.tune_houses]), replace(cfg, samples_per_house=80), pcfg,
                              "planner data (tune houses)")
         t_data = time.perf_counter() - t0
-        tensors = {k: {n: torch.from_numpy(v[n]) for n in ("depth", "goal", "sd")} for k, v in (("train", train), ("tune", tune))}
-        net = LocalPlannerNet(pcfg)
-        opt = torch.optim.AdamW(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
-        sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, cfg.epochs)
-        gen = torch.Generator().manual_seed(cfg.seed)
-        history, best, best_state = [], np.inf, None
-        n = len(train["goal"])
-        for epoch in tqdm(range(cfg.epochs), desc="planner epochs", disable=not progress):
-            net.train()
-            order = torch.randperm(n, generator=gen)
-            sums: dict = {}
-            for i in range(0, n, cfg.batch_size):
-                idx = order[i:i + cfg.batch_size]
-                t = tensors["train"]
-                kp, fear = net(t["depth"][idx, None], t["goal"][idx])
-                loss, terms = imperative_loss(kp, fear, t["goal"][idx], t["sd"][idx], cfg)
-                opt.zero_grad()
-                loss.backward()
-                opt.step()
-                for k, v in {"loss": loss.item(), **terms}.items():
-                    sums[k] = sums.get(k, 0.0) + v * len(idx) / n
-            sched.step()
-            net.eval()
-            with torch.no_grad():
-                t = tensors["tune"]
-                kp, fear = net(t["depth"][:, None], t["goal"])
-                vloss, vterms = imperative_loss(kp, fear, t["goal"], t["sd"], cfg)
-            history.append({"epoch": epoch, "train": {k: round(v, 5) for k, v in sums.items()},
-                            "tune": {"loss": round(vloss.item(), 5), **{k: round(v, 5) for k, v in vterms.items()}}})
-            if vloss.item() < best:
-                best, best_state = vloss.item(), {k: v.clone() for k, v in net.state_dict().items()}
-        net.load_state_dict(best_state)
-        net.eval()
+        net, history = _fit(train, tune, cfg, pcfg, progress, "planner epochs")
+        rounds = []
+        for r in range(cfg.dagger_rounds):
+            t_round = time.perf_counter()
+            policy = LocalPlanner(net, {})
+            parts, drives = [], {"problems": 0, "reached": 0, "collisions": 0}
+            for seed in tqdm(train_seeds, desc=f"planner on-policy round {r + 1}", disable=not progress):
+                samples, d = on_policy_samples(seed, policy, cfg, r)
+                parts.append(samples)
+                drives = {k: drives[k] + d[k] for k in drives}
+            extra = {k: np.concatenate([p[k] for p in parts]) for k in train}
+            train = {k: np.concatenate([train[k], extra[k]]) for k in train}
+            # the drives score the network of the round before: its closed-loop record on TRAIN houses
+            rounds.append({"round": r + 1, "n_added": int(len(extra["goal"])), "n_train": int(len(train["goal"])),
+                           "drives": drives,
+                           "driven_reached": round(drives["reached"] / max(drives["problems"], 1), 4),
+                           "driven_collisions": round(drives["collisions"] / max(drives["problems"], 1), 4)})
+            net, history = _fit(train, tune, cfg, pcfg, progress, f"planner epochs (round {r + 1})")
+            rounds[-1]["seconds"] = round(time.perf_counter() - t_round, 1)
     digest = hashlib.sha256(b"".join(v.numpy().tobytes() for v in net.state_dict().values())).hexdigest()
-    log = {"config": asdict(cfg), "planner": asdict(pcfg), "n_train": int(len(train["goal"])),
+    log = {"config": asdict(cfg), "planner": asdict(pcfg), "n_train": int(len(train["goal"])), "dagger": rounds,
            "n_tune": int(len(tune["goal"])), "train_houses": list(TRAIN_HOUSE_SEEDS[:cfg.train_houses]),
            "tune_houses": list(TUNE_HOUSE_SEEDS[:cfg.tune_houses]),
            "best_epoch": int(np.argmin([h["tune"]["loss"] for h in history])), "history": history,
