@@ -36,6 +36,23 @@ def test_query_bench_tune_split_chooses_a_threshold(cache, tmp_path):
         run(out_dir=tmp_path, houses=[10000], split="tune")
 
 
+def test_query_bench_reports_the_homes_suite_under_its_prefix(cache, tmp_path):
+    from lognav.bench.query import run
+
+    mapping = MappingConfig(field=replace(FieldConfig(), steps=60))
+    figures = run(out_dir=tmp_path, houses=[], width=160, height=120, n_latency_points=2000, progress=False,
+                  cache_dir=cache, mapping=mapping, n_procthor=0, home_seeds=[10000])
+    written = json.loads((tmp_path / "query.json").read_text())
+    assert set(written["per_house"]) == {"home_10000"} and written["provenance"]["config"]["home_seeds"] == [10000]
+    assert written["homes_objectnav_goals"] > 0 and written["homes_absent_goals"] == 5
+    for task in ("objectnav", "instancenav_text", "instancenav_image"):
+        assert 0.0 <= figures[f"homes_{task}_localization_rate"] <= 1.0
+        assert f"{task}_localization_rate" not in figures  # no procedural house was queried
+    assert set(written["instancenav_text_by_category"]) == {"homes"}
+    with pytest.raises(ValueError, match="split='eval' only"):
+        run(out_dir=tmp_path, houses=[HOUSE], split="tune", home_seeds=[10000])
+
+
 def test_field_tuning_bench_compares_variants(cache, tmp_path):
     from lognav.bench.field_tuning import run
 

@@ -7,7 +7,9 @@ correct within 1.0 m of a correct instance (:mod:`lognav.eval.localization`). Ab
 must come back "not found". Latency is per query over P* resampled to 100k points.
 Figures go to ``paper_results/bench/query.json``: the unprefixed rates are the procedural houses'
 (as before the ProcTHOR houses were added); ``procthor_*`` are the same figures on the shipped
-ProcTHOR houses (``n_procthor``), whose wall-mounted TVs and pictures are seen flat against a wall;
+ProcTHOR houses (``n_procthor``), whose wall-mounted TVs and pictures are seen flat against a wall,
+and ``homes_*`` on the realistic homes of the evaluation seeds (``home_seeds``, the suite of
+``lognav bench navigation_homes``, whose maps it shares: same recording size, seed and mapping);
 ``*_by_category`` splits InstanceNav-text by the goal's category. ``*_correct_but_not_found_rate``
 is the share of correctly localised goals that the not-found rule still flags.
 
@@ -46,7 +48,7 @@ def _share(flags) -> float:
 
 def run(out_dir="paper_results/bench", houses=None, width: int = 320, height: int = 240,
         n_latency_points: int = 100_000, progress: bool = True, cache_dir=None, split: str = "eval",
-        mapping=None, n_procthor: int = 10) -> dict:
+        mapping=None, n_procthor: int = 10, home_seeds=()) -> dict:
     """Measure and write the query benchmark; returns the figures.
 
     Parameters
@@ -63,6 +65,9 @@ def run(out_dir="paper_results/bench", houses=None, width: int = 320, height: in
     mapping : MappingConfig, optional
     n_procthor : int
         Shipped ProcTHOR houses also queried (``split="eval"`` only; there is no ProcTHOR tuning set).
+    home_seeds : sequence of int
+        Realistic homes (:mod:`lognav.scenes.homes`) also queried (``split="eval"`` only: the
+        tuning homes are the topology's and the encoders').
     """
     from copy import copy
 
@@ -80,7 +85,9 @@ def run(out_dir="paper_results/bench", houses=None, width: int = 320, height: in
     details = {}
     latencies = {"text": [], "image": [], "point": []}
     field_logs = {}
-    scenes = house_suites(houses, n_procthor if split == "eval" else 0)
+    if split == "tune" and len(home_seeds):
+        raise ValueError("home_seeds are queried with split='eval' only")
+    scenes = house_suites(houses, n_procthor if split == "eval" else 0, home_seeds)
     set_of = {}
     loaded = [load() for *_, load in scenes]
     # the houses not recorded or mapped yet, in parallel processes; then each is loaded and queried here
@@ -157,6 +164,7 @@ def run(out_dir="paper_results/bench", houses=None, width: int = 320, height: in
 
     payload["provenance"] = provenance(config={"width": width, "height": height, "houses": list(houses), "split": split,
                                                "n_procthor": n_procthor if split == "eval" else 0,
+                                               "home_seeds": [int(h) for h in home_seeds],
                                                "mapping": _config_dict(mapping or MappingConfig()),
                                                "query": asdict(QueryConfig())},
                                        seeds={"houses": list(houses), "exploration_start": 0},
