@@ -18,6 +18,14 @@ gradient of that score trains it. Per house of :data:`~lognav.seeds.TRAIN_HOUSE_
    path through the surveyed traversable space exists that is at most ``detour`` times the
    straight distance (a local problem), and the cost map resampled into the robot frame.
 
+4. **On-policy rounds** (``dagger_rounds``, :func:`on_policy_samples`; off in the shipped weights):
+   the trained network drives local problems of the same houses in closed loop on live depth
+   (:mod:`~lognav.planning.closed_loop`); the states it passes through, the ones just before it
+   brushes an obstacle among them, become samples of the same kind (their frame, their goal, the
+   survey's cost patch around them), and the network is trained again from scratch on all samples.
+   The loss needs no expert, so these states are labelled as the sampled ones are (DAgger, Ross et
+   al., AISTATS 2011, with the cost map in place of the expert).
+
 Loss per sample (path = the polyline origin -> keypoints, sampled densely, :func:`path_samples`)::
 
     obstacle_weight * mean(cost(path)) + motion_weight * (length(path) / |goal| - 1)
