@@ -140,10 +140,12 @@ BENCHMARKS: dict[str, BenchmarkSpec] = {spec.name: spec for spec in (
         quick={"houses": (10000,), "width": 160, "height": 120, "n_latency_points": 5000, "n_procthor": 0,
                "home_seeds": ()},
         # 58 / 68 / 156 goals: about two goals either way
-        # ProcTHOR: 57 / 70 / 111 goals (the homes' figures join the headline with their first committed run)
+        # ProcTHOR: 57 / 70 / 111 goals; homes: 53 / 47 / 108 goals
         headline=_rates("", _LOCALIZATION, 0.035) + _rates("procthor_", _LOCALIZATION, 0.035)
+        + _rates("homes_", _LOCALIZATION, 0.035)
         + (Figure("absent_not_found_rate", 0.04), Figure("text_correct_but_not_found_rate", 0.03),
-           Figure("procthor_text_correct_but_not_found_rate", 0.03), Figure("query_text_latency_100k_ms", timing=True))),
+           Figure("procthor_text_correct_but_not_found_rate", 0.03), Figure("homes_text_correct_but_not_found_rate", 0.03),
+           Figure("query_text_latency_100k_ms", timing=True))),
     BenchmarkSpec(
         "planner", "lognav.bench.planner",
         "learned local planner beside A* on the same depth frames, one frame and driven on live depth: collision-free and reached shares, ms per call",
