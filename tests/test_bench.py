@@ -87,3 +87,19 @@ def test_encoders_bench_reports_homes_and_unseen_categories(tmp_path, monkeypatc
     # trained once: a second run reuses the cached tower
     cached = list((tmp_path / "cache" / "encoders" / "towers").glob("*.pt"))
     assert len(cached) == 1
+
+
+def test_mapping_bench_times_both_generators(tmp_path):
+    from lognav.bench.mapping import run
+
+    figures = run(out_dir=tmp_path, room_counts=(2,), width=160, height=120, field_seconds=3.0, n_query_points=2000,
+                  progress=False)
+    written = json.loads((tmp_path / "mapping.json").read_text())
+    assert written["provenance"]["config"]["generators"] == ["rows", "homes"]
+    assert written["details"]["rooms2"]["scene"].startswith("procedural_")
+    assert written["details"]["homes_rooms2"]["scene"].startswith("home_")
+    for tag in ("rooms2", "homes_rooms2"):
+        assert 0.5 < figures[f"{tag}_coverage"] <= 1.0 and figures[f"{tag}_explore_frames"] > 0
+        assert figures[f"{tag}_map_total_s"] >= figures[f"{tag}_field_train_s"] > 0
+    with pytest.raises(ValueError, match="'rows' and/or 'homes'"):
+        run(out_dir=tmp_path, generators=("procthor",))

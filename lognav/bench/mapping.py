@@ -1,5 +1,8 @@
 """``lognav bench mapping``: cost of each mapping stage for houses of 4, 8 and 16 rooms.
 
+Both generators: the ``rows`` houses (figures ``rooms<n>_*``, as before) and the realistic
+``homes`` (``homes_rooms<n>_*``: closets, en-suites, open plan; more small rooms per square metre).
+
 Per house: exploration (frontier policy, rendering and live occupancy), occupancy integration of
 the recording alone, graph extraction, field training and query latency over 100k points, so the
 growth of cost with house size can be read off. Figures go to ``paper_results/bench/mapping.json``
@@ -22,6 +25,7 @@ from ..memory.occupancy import OccupancyMap
 from ..memory.query import GoalQuery
 from ..memory.topology import build_topology
 from ..provenance import provenance, write_json
+from ..scenes.generators import generate
 from ..scenes.procedural import generate_house
 from ..seeds import EVAL_HOUSE_SEEDS
 
@@ -29,8 +33,16 @@ ROOM_COUNTS = (4, 8, 16)
 
 
 def run(out_dir="paper_results/bench", room_counts=ROOM_COUNTS, seed: int = EVAL_HOUSE_SEEDS[20], width: int = 320,
-        height: int = 240, field_seconds: float | None = None, n_query_points: int = 100_000, progress: bool = True) -> dict:
-    """Measure and write the mapping benchmark; returns the figures."""
+        height: int = 240, field_seconds: float | None = None, n_query_points: int = 100_000, progress: bool = True,
+        generators=("rows", "homes")) -> dict:
+    """Measure and write the mapping benchmark; returns the figures.
+
+    ``generators``: ``rows`` (figures ``rooms<n>_*``) and/or ``homes`` (``homes_rooms<n>_*``), each
+    with houses of ``room_counts`` rooms, seeds ``seed``, ``seed + 1``, ...
+    """
+    unknown = sorted(set(generators) - {"rows", "homes"})
+    if unknown:
+        raise ValueError(f"generators must be 'rows' and/or 'homes', got {unknown}")
     from dataclasses import replace
 
 
@@ -40,9 +52,10 @@ def run(out_dir="paper_results/bench", room_counts=ROOM_COUNTS, seed: int = EVAL
         mapping = replace(mapping, field=replace(mapping.field, max_seconds=field_seconds))
     figures, details = {}, {}
     t_start = time.perf_counter()
-    for k, n_rooms in enumerate(room_counts):
-        scene = generate_house(seed + k, n_rooms=n_rooms)
-        tag = f"rooms{n_rooms}"
+    houses = [(gen, k, n_rooms) for gen in generators for k, n_rooms in enumerate(room_counts)]
+    for gen, k, n_rooms in houses:
+        scene = generate_house(seed + k, n_rooms=n_rooms) if gen == "rows" else generate(seed + k, gen, n_rooms=n_rooms)
+        tag = f"rooms{n_rooms}" if gen == "rows" else f"{gen}_rooms{n_rooms}"
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()
             result = explore(scene, ExplorationConfig(width=width, height=height), recording_dir=Path(tmp) / "rec",
@@ -83,7 +96,7 @@ def run(out_dir="paper_results/bench", room_counts=ROOM_COUNTS, seed: int = EVAL
     payload = dict(figures)
     payload["details"] = details
     payload["provenance"] = provenance(
-        config={"room_counts": list(room_counts), "width": width, "height": height, "n_query_points": n_query_points,
+        config={"room_counts": list(room_counts), "generators": list(generators), "width": width, "height": height, "n_query_points": n_query_points,
                 "field_max_seconds": mapping.field.max_seconds},
         seeds={"houses": [seed + k for k in range(len(room_counts))]},
         durations={"total": round(time.perf_counter() - t_start, 1)})
