@@ -67,6 +67,8 @@ from ..scenes.procedural import generate_house
 from ..seeds import TRAIN_HOUSE_SEEDS, TUNE_HOUSE_SEEDS
 from ..sim.camera import Camera, CameraConfig, camera_pose
 from .classical import SAFETY_MARGIN
+from .closed_loop import drive_closed_loop
+from .executor import ExecutorConfig
 from .local_planner import (
     WEIGHTS_PATH,
     LocalPlanner,
@@ -273,9 +275,6 @@ def on_policy_samples(seed: int, planner: LocalPlanner, config: LocalTrainConfig
     samples : dict of arrays, as :func:`make_samples`
     drives : dict, ``problems``, ``reached``, ``collisions`` (counts) of the drives
     """
-    from .closed_loop import drive_closed_loop
-    from .executor import ExecutorConfig
-
     cfg, pcfg = config, planner.config
     house = _HouseSurvey(seed, cfg)
     rng = np.random.default_rng([cfg.seed, seed, 1 + round_index])
@@ -415,7 +414,8 @@ def train_local_planner(config: LocalTrainConfig | None = None, planner: LocalPl
                 samples, d = on_policy_samples(seed, policy, cfg, r)
                 parts.append(samples)
                 drives = {k: drives[k] + d[k] for k in drives}
-            extra = {k: np.concatenate([p[k] for p in parts]) for k in train}
+            parts = [p for p in parts if len(p["goal"])]  # a house whose drives kept no state adds nothing
+            extra = {k: np.concatenate([p[k] for p in parts]) if parts else train[k][:0] for k in train}
             train = {k: np.concatenate([train[k], extra[k]]) for k in train}
             # the drives score the network of the round before: its closed-loop record on TRAIN houses
             rounds.append({"round": r + 1, "n_added": int(len(extra["goal"])), "n_train": int(len(train["goal"])),
