@@ -181,6 +181,8 @@ def test_a_dagger_round_adds_the_driven_states_and_retrains_reproducibly():
     assert a["n_train"] == 12 + round_1["n_added"] == round_1["n_train"]
     without = train_local_planner(replace(cfg, dagger_rounds=0), small, weights_path=None, log_path=None, progress=False)
     assert without["weights_sha256"] != a["weights_sha256"]
+    # the round starts from exactly the network that zero rounds ship
+    assert round_1["start_weights_sha256"] == without["weights_sha256"]
 
 
 def test_astar_goes_round_a_box_it_sees():
