@@ -60,6 +60,26 @@ def test_text_embeddings_unit_384_and_similar_captions_closer():
     assert encode_text([]).shape == (0, 384)
 
 
+def test_a_text_embeds_the_same_whatever_the_torch_thread_count_when_first_asked():
+    import torch
+
+    from lognav.encoders.text import SentenceBertText
+
+    # on two threads this caption's embedding differed in its last bits (1.2e-7), and the
+    # process-wide cache kept whichever count asked first
+    caption = "a bed in the bedroom"
+    before = torch.get_num_threads()
+    try:
+        torch.set_num_threads(2)
+        on_two = SentenceBertText().encode_text([caption])
+        torch.set_num_threads(1)
+        on_one = SentenceBertText().encode_text([caption])
+    finally:
+        torch.set_num_threads(before)
+    assert torch.get_num_threads() == before
+    np.testing.assert_array_equal(on_two, on_one)
+
+
 # -- protocol ----------------------------------------------------------------------------------------
 class FakeClip:
     """A CLIP-like encoder: a fixed random text table and mean-colour image features."""

@@ -14,6 +14,8 @@ from typing import Sequence
 
 import numpy as np
 
+from ..determinism import torch_threads
+
 TEXT_MODEL = "sentence-transformers/all-MiniLM-L6-v2"
 TEXT_DIM = 384
 """Embedding size of the text tower."""
@@ -62,11 +64,16 @@ class SentenceBertText:
         with _lock:
             # one text per forward pass: batched with others, a text is padded to their length and
             # its embedding's last bits depend on what else this process encoded before (measured:
-            # the same house mapped first or second in a process trained different fields)
-            for t in sorted({t for t in texts if t not in self._cache}):
-                emb = sentence_model().encode([t], batch_size=1, convert_to_numpy=True,
-                                              normalize_embeddings=True, show_progress_bar=False)
-                self._cache[t] = np.asarray(emb, np.float32)[0]
+            # the same house mapped first or second in a process trained different fields). One
+            # torch thread: on two, some embeddings differ in their last bits, and the cache would
+            # keep whichever count encoded a text first (a map built after other work differed
+            # from the same map built in a fresh process)
+            todo = sorted({t for t in texts if t not in self._cache})
+            with torch_threads(1):
+                for t in todo:
+                    emb = sentence_model().encode([t], batch_size=1, convert_to_numpy=True,
+                                                  normalize_embeddings=True, show_progress_bar=False)
+                    self._cache[t] = np.asarray(emb, np.float32)[0]
             if not texts:
                 return np.zeros((0, self.dim), np.float32)
             return np.stack([self._cache[t] for t in texts]).astype(np.float32)
