@@ -65,6 +65,24 @@ def test_shipped_weights_plan_fast_and_fear_a_wall():
     assert open_room.keypoints.shape == (planner.config.n_keypoints, 2)
 
 
+def test_the_shipped_weights_are_the_ones_their_log_describes_with_todays_defaults():
+    import hashlib
+    import json
+    from dataclasses import asdict
+    from pathlib import Path
+
+    from lognav.planning.train_local import DEFAULT_LOG
+
+    log = json.loads(Path(DEFAULT_LOG).read_text())
+    planner = LocalPlanner.load()
+    digest = hashlib.sha256(b"".join(v.numpy().tobytes() for v in planner.net.state_dict().values())).hexdigest()
+    assert digest == log["weights_sha256"]
+    # retraining with the defaults must mean retraining these weights
+    assert log["config"] == json.loads(json.dumps(asdict(LocalTrainConfig())))
+    assert len(log["dagger"]) == LocalTrainConfig().dagger_rounds
+    assert log["n_train"] == ([r["n_train"] for r in log["dagger"]] or [log["n_train"]])[-1]
+
+
 def test_a_goal_nearer_than_training_is_planned_as_a_farther_one_and_cut_there():
     planner = LocalPlanner.load()
     assert planner.config.min_goal_distance == 0.0  # off by default (as iPlanner)
@@ -137,7 +155,7 @@ def test_clearance_term_charges_the_worst_brush_with_an_obstacle():
 
 def test_training_is_seeded_and_reproduces_the_weights():
     cfg = replace(LocalTrainConfig(), train_houses=1, tune_houses=1, samples_per_house=12, survey_places=4, epochs=2,
-                  batch_size=8)
+                  batch_size=8, dagger_rounds=0)
     small = replace(LocalPlannerConfig(), channels=(4, 4, 4, 4))
     a = train_local_planner(cfg, small, weights_path=None, log_path=None, progress=False)
     b = train_local_planner(cfg, small, weights_path=None, log_path=None, progress=False)

@@ -18,7 +18,7 @@ gradient of that score trains it. Per house of :data:`~lognav.seeds.TRAIN_HOUSE_
    path through the surveyed traversable space exists that is at most ``detour`` times the
    straight distance (a local problem), and the cost map resampled into the robot frame.
 
-4. **On-policy rounds** (``dagger_rounds``, :func:`on_policy_samples`; off in the shipped weights):
+4. **On-policy rounds** (``dagger_rounds``, :func:`on_policy_samples`; one in the shipped weights):
    the trained network drives local problems of the same houses in closed loop on live depth
    (:mod:`~lognav.planning.closed_loop`); the states it passes through, the ones just before it
    brushes an obstacle among them, become samples of the same kind (their frame, their goal, the
@@ -137,11 +137,13 @@ class LocalTrainConfig:
     safe_distance: float = EMBODIMENT.radius + SAFETY_MARGIN
     """Distance the path should keep from anything not observed free [m]: the robot radius plus
     the margin of the A* baseline's clearance."""
-    dagger_rounds: int = 0
+    dagger_rounds: int = 1
     """Rounds of on-policy data (DAgger, Ross et al. 2011, with the imperative loss in place of an
     expert; :func:`on_policy_samples`): after training, the network drives local problems of the
     training houses in closed loop, the states it visits join the samples, and it is trained again
-    from scratch on all of them. 0: the shipped weights, trained on the sampled poses only."""
+    from scratch on all of them. 0: trained on the sampled poses only. Chosen on TUNE houses
+    9006-9013 (400 problems, ``lognav bench planner``): closed loop reached 0.9125 -> 0.955 and
+    collision-free 0.935 -> 0.9575 with one round, one-frame paths collision-free 0.805 both."""
     dagger_problems_per_house: int = 20
     """Local problems per training house driven in each on-policy round."""
     dagger_max_steps: int = 40
