@@ -119,7 +119,8 @@ BENCHMARKS: dict[str, BenchmarkSpec] = {spec.name: spec for spec in (
         "cost of every mapping stage for houses of 4, 8 and 16 rooms, rows and realistic homes",
         quick={"room_counts": (4,), "width": 160, "height": 120, "n_query_points": 5000},
         headline=(Figure("rooms8_coverage", 0.01), Figure("rooms8_field_train_s", timing=True),
-                  Figure("rooms8_map_total_s", timing=True), Figure("rooms8_query_text_s", timing=True))),
+                  Figure("rooms8_map_total_s", timing=True), Figure("rooms8_query_text_s", timing=True),
+                  Figure("homes_rooms8_coverage", 0.01), Figure("homes_rooms8_map_total_s", timing=True))),
     BenchmarkSpec(
         "field_tuning", "lognav.bench.field_tuning",
         "the field's training choices (FIELD_CONFIGS variants) compared on tuning houses",
