@@ -66,7 +66,8 @@ TOWER_TRAINING_CONFIGS = {
 
 LOCAL_PLANNER_CONFIGS = {
     "default": LocalPlannerConfig(),
-    # goals nearer than training's 1 m planned as 1 m ones and cut (TUNE houses, the weights before the DAgger round: reached 0.9125 -> 0.9175)
+    # goals nearer than training's 1 m planned as 1 m ones and cut
+    # (TUNE houses, the weights before the DAgger round: reached 0.9125 -> 0.9175)
     "near_goal_rule": replace(LocalPlannerConfig(), min_goal_distance=1.0),
 }
 """Local planner inference variants (the shipped weights' shape; apply one to a loaded planner
