@@ -66,21 +66,18 @@ def test_shipped_weights_plan_fast_and_fear_a_wall():
 
 
 def test_the_shipped_weights_are_the_ones_their_log_describes_with_todays_defaults():
-    import hashlib
     import json
     from dataclasses import asdict
     from pathlib import Path
 
-    from lognav.planning.train_local import DEFAULT_LOG
+    from lognav.planning.train_local import DEFAULT_LOG, weights_digest
 
     log = json.loads(Path(DEFAULT_LOG).read_text())
-    planner = LocalPlanner.load()
-    digest = hashlib.sha256(b"".join(v.numpy().tobytes() for v in planner.net.state_dict().values())).hexdigest()
-    assert digest == log["weights_sha256"]
+    assert weights_digest(LocalPlanner.load().net) == log["weights_sha256"]
     # retraining with the defaults must mean retraining these weights
     assert log["config"] == json.loads(json.dumps(asdict(LocalTrainConfig())))
-    assert len(log["dagger"]) == LocalTrainConfig().dagger_rounds
-    assert log["n_train"] == ([r["n_train"] for r in log["dagger"]] or [log["n_train"]])[-1]
+    assert len(log["dagger"]) == LocalTrainConfig().dagger_rounds >= 1
+    assert log["n_train"] == log["dagger"][-1]["n_train"] > log["dagger"][-1]["n_added"]
 
 
 def test_a_goal_nearer_than_training_is_planned_as_a_farther_one_and_cut_there():

@@ -64,7 +64,8 @@ class LocalPlannerConfig:
     nearest the real goal, then ended there: nearer goals are outside what the network saw, and it
     can loop in place before them. Measured on TUNE houses 9006-9013 with the weights before the
     DAgger round (400 problems, driven in closed loop as ``lognav bench planner`` does): reached
-    0.9125 -> 0.9175, collision-free 0.935 -> 0.9375. Not the default yet: the navigation tables were made without it."""
+    0.9125 -> 0.9175, collision-free 0.935 -> 0.9375. Not the default yet: the navigation tables
+    were made without it."""
     spacing: float = 0.1
     """Spacing of the dense path [m] (iPlanner: 0.1 m)."""
     channels: tuple = (16, 32, 48, 64)

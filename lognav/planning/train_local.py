@@ -388,7 +388,7 @@ def _fit(train: dict, tune: dict, cfg: LocalTrainConfig, pcfg: LocalPlannerConfi
     return net, history
 
 
-def _weights_digest(net) -> str:
+def weights_digest(net) -> str:
     """sha256 of the network's parameters and buffers, in state-dict order."""
     return hashlib.sha256(b"".join(v.numpy().tobytes() for v in net.state_dict().values())).hexdigest()
 
@@ -415,7 +415,7 @@ def train_local_planner(config: LocalTrainConfig | None = None, planner: LocalPl
         rounds = []
         for r in range(cfg.dagger_rounds):
             t_round = time.perf_counter()
-            start_digest = _weights_digest(net)  # round 1: the weights dagger_rounds=0 would ship
+            start_digest = weights_digest(net)  # round 1: the weights dagger_rounds=0 would ship
             policy = LocalPlanner(net, {})
             parts, drives = [], {"problems": 0, "reached": 0, "collisions": 0}
             for seed in tqdm(train_seeds, desc=f"planner on-policy round {r + 1}", disable=not progress):
@@ -426,13 +426,14 @@ def train_local_planner(config: LocalTrainConfig | None = None, planner: LocalPl
             extra = {k: np.concatenate([p[k] for p in parts]) if parts else train[k][:0] for k in train}
             train = {k: np.concatenate([train[k], extra[k]]) for k in train}
             # the drives score the network of the round before: its closed-loop record on TRAIN houses
-            rounds.append({"round": r + 1, "start_weights_sha256": start_digest, "n_added": int(len(extra["goal"])), "n_train": int(len(train["goal"])),
+            rounds.append({"round": r + 1, "start_weights_sha256": start_digest, "n_added": int(len(extra["goal"])),
+                           "n_train": int(len(train["goal"])),
                            "drives": drives,
                            "driven_reached": round(drives["reached"] / max(drives["problems"], 1), 4),
                            "driven_collisions": round(drives["collisions"] / max(drives["problems"], 1), 4)})
             net, history = _fit(train, tune, cfg, pcfg, progress, f"planner epochs (round {r + 1})")
             rounds[-1]["seconds"] = round(time.perf_counter() - t_round, 1)
-    digest = _weights_digest(net)
+    digest = weights_digest(net)
     log = {"config": asdict(cfg), "planner": asdict(pcfg), "n_train": int(len(train["goal"])), "dagger": rounds,
            "n_tune": int(len(tune["goal"])), "train_houses": list(TRAIN_HOUSE_SEEDS[:cfg.train_houses]),
            "tune_houses": list(TUNE_HOUSE_SEEDS[:cfg.tune_houses]),
