@@ -231,8 +231,8 @@ def _paper(args) -> int:
         print(f"reproduction: {report['verdict']} ({report['n_same']} same, {report['n_within_tolerance']} within "
               f"tolerance, {report['n_not_reproduced']} not reproduced, {report['n_timings']} timings not judged) "
               f"-> {Path(args.out_dir) / 'reproduction.md'}")
-    else:
-        print(f"reproduction: {report['verdict']}")
+    else:  # notebooks only: nothing to compare, which proves nothing either way
+        print(f"reproduction: {report['verdict']} (the steps run have no headline figures)")
     return 0
 
 

@@ -175,6 +175,9 @@ def verdict(figure: Figure, committed, reproduced) -> str:
 
 JUDGED_OK = ("same", "within tolerance")
 
+NOTHING_COMPARED = "nothing compared"
+"""The verdict of a run whose steps have no headline figures (e.g. ``--only 00_scenes``): no proof either way."""
+
 
 def committed_json(relative_path: str, reference_dir: Path):
     """A result file as committed: ``git show HEAD:...`` inside the repository, else the file."""
@@ -241,7 +244,9 @@ def reproduction_report(steps: list[Step], committed: dict, out_dir: Path) -> di
                          "committed_at": old_commit})
     judged = [r for r in rows if not r["verdict"].startswith("timing")]
     bad = [r for r in judged if r["verdict"] not in JUDGED_OK]
-    return {"verdict": "reproduced" if rows and not bad else "not reproduced",
+    # a run of notebooks alone compares nothing: say so rather than "not reproduced" (nor "reproduced")
+    verdict_ = NOTHING_COMPARED if not rows else "not reproduced" if bad else "reproduced"
+    return {"verdict": verdict_,
             "n_figures": len(rows), "n_judged": len(judged), "n_same": sum(r["verdict"] == "same" for r in rows),
             "n_within_tolerance": sum(r["verdict"] == "within tolerance" for r in rows),
             "n_not_reproduced": len(bad), "n_timings": len(rows) - len(judged), "figures": rows,
@@ -261,6 +266,9 @@ def report_markdown(report: dict, machine: str) -> str:
              f"This run ({machine}) against the committed results: {report['n_same']} figures the same, "
              f"{report['n_within_tolerance']} within tolerance, {report['n_not_reproduced']} not reproduced, "
              f"{report['n_timings']} timings shown but not judged (they depend on the machine)."
+             + (" The steps run have no headline figures (notebooks only): this run neither shows nor disproves "
+                "reproduction; run a benchmark step, or all of `lognav paper`, to compare."
+                if report["verdict"] == NOTHING_COMPARED else "")
              + (f" Only {', '.join(report['only'])} (`--only`); not compared: {', '.join(report['not_compared'])}."
                 if report.get("only") else ""), "",
              "| step | figure | committed | this run | tolerance | verdict |", "|---|---|---|---|---|---|"]

@@ -14,6 +14,7 @@ from lognav.paper import (
     Step,
     lookup,
     paper_steps,
+    report_markdown,
     reproduction_report,
     results_summary,
     run_paper,
@@ -175,7 +176,10 @@ def test_verdicts_and_lookup():
     assert verdict(fig, 0.9, None).startswith("missing")
     assert lookup({"figures": {"a_0.95": 3}}, "figures.a_0.95") == 3
     assert lookup({"a": 1}, "b.c") is None
-    assert reproduction_report([], {}, Path("."))["verdict"] == "not reproduced"  # nothing compared is no proof
+    nothing = reproduction_report([], {}, Path("."))
+    assert nothing["verdict"] == "nothing compared" and nothing["n_figures"] == 0  # no proof either way
+    assert report_markdown(nothing, "x86_64").startswith("# Reproduction: nothing compared")
+    assert "neither shows nor disproves" in report_markdown(nothing, "x86_64")
 
 
 def test_paper_steps_cover_every_notebook_and_benchmark():
@@ -234,7 +238,7 @@ def test_provenance_names_the_cpu_model():
 
 
 def test_the_report_shows_houses_whose_counts_differ_under_a_reproduced_mean():
-    from lognav.paper import house_differences, report_markdown
+    from lognav.paper import house_differences
 
     old = {"houses": [{"house": "h1", "n_pred_rooms": 14, "extract_s": 0.2, "merged_mean_iou": 0.9},
                       {"house": "h2", "n_pred_rooms": 18, "ok": True}]}
