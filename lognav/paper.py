@@ -18,6 +18,7 @@ from __future__ import annotations
 import hashlib
 import json
 import platform
+import re
 import subprocess
 import time
 from dataclasses import dataclass
@@ -327,10 +328,102 @@ def results_summary(out_dir="paper_results", steps: list[Step] | None = None) ->
     return "\n".join(lines) + "\n"
 
 
+_REPORT_SECTION = re.compile(r"^#{1,3} Reproduction: (.+?)\s*$", re.M)
+_REPORT_COMMIT = re.compile(r"^reproduction_([0-9a-f]{7,40})(?:_|\.md$)")
+_REPORT_MACHINE = re.compile(r"^This run \(([^,)]+)")
+_REPORT_ONLY = re.compile(r"Only (.+?) \(`--only`\)")
+_REPORT_ROW = re.compile(r"^\| ((?:bench|notebook) [^|]+?) \| `[^`]*` \|(?:[^|]*\|){3} ([^|]+?) \|\s*$")
+
+
+def parse_reports(out_dir="paper_results") -> list[dict]:
+    """Every section of the reproduction reports under ``out_dir`` (``reproduction*.md``), per step.
+
+    A report is what :func:`report_markdown` wrote, kept as ``reproduction_<commit>[_<steps>].md``
+    (several sections allowed, each headed ``Reproduction: <verdict>``); ``reproduction.md`` is the
+    last run's, its commit read off ``reproduction.json``.
+
+    Returns
+    -------
+    list of dict
+        ``{"report", "commit", "machine", "step", "verdict", "n_same", "n_within", "n_differs"}``
+        per step a section ran: its figures' verdicts counted (timings left out); ``verdict`` is
+        the step's own (``reproduced`` / ``not reproduced``, or ``ran`` for a notebook).
+    """
+    out_dir = Path(out_dir)
+    rows = []
+    for path in sorted(out_dir.glob("reproduction*.md")):
+        match = _REPORT_COMMIT.match(path.name)
+        commit = match.group(1) if match else None
+        if commit is None and path.name == "reproduction.md":
+            try:
+                commit = str(json.loads((out_dir / "reproduction.json").read_text())["provenance"]["git_commit"])[:7]
+            except (OSError, KeyError, TypeError, json.JSONDecodeError):
+                commit = None
+        text = path.read_text()
+        heads = list(_REPORT_SECTION.finditer(text))
+        for i, head in enumerate(heads):
+            body = text[head.end():heads[i + 1].start() if i + 1 < len(heads) else len(text)]
+            machine = next((m.group(1) for m in map(_REPORT_MACHINE.match, body.splitlines()) if m), None)
+            only = _REPORT_ONLY.search(body)
+            per_step: dict[str, list[str]] = {name: [] for name in only.group(1).split(", ")} if only else {}
+            for line in body.splitlines():
+                row = _REPORT_ROW.match(line)
+                if row:
+                    per_step.setdefault(row.group(1), []).append(row.group(2))
+            for step, verdicts in per_step.items():
+                judged = [v for v in verdicts if not v.startswith("timing")]
+                bad = [v for v in judged if v not in JUDGED_OK]
+                rows.append({"report": path.name, "commit": commit, "machine": machine, "step": step,
+                             "verdict": ("not reproduced" if bad else "reproduced") if judged else "ran",
+                             "n_same": judged.count("same"), "n_within": judged.count("within tolerance"),
+                             "n_differs": len(bad)})
+    return rows
+
+
+def _git(*args) -> str | None:
+    try:
+        out = subprocess.run(["git", *args], cwd=REPO_ROOT, capture_output=True, text=True, timeout=30)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() if out.returncode == 0 else None
+
+
+def reproduction_ledger(out_dir="paper_results", steps: list[Step] | None = None) -> str:
+    """Markdown: per step, its newest reproduction report (by the date of the commit that ran it),
+    that step's verdict there, and how many library files changed between that commit and HEAD.
+
+    The newest report is the one that speaks for today's code; the count of files changed since
+    says how far it does (0: the same library, data and lock as HEAD).
+    """
+    steps = steps if steps is not None else paper_steps()
+    reports = parse_reports(out_dir)
+    dates = {c: _git("show", "-s", "--format=%cI", c) for c in {r["commit"] for r in reports if r["commit"]}}
+    lines = ["## Reproduction: each step's newest report", "",
+             "Read off the reports kept in `paper_results/reproduction*.md` (each the `reproduction.md` of a run, "
+             "most by `--only` on a fresh clone, named by the commit that ran it); the newest per step by its "
+             "commit's date. *files changed since* counts files of `lognav/`, `data/`, `notebooks/`, "
+             "`environment.lock` and `pyproject.toml` that differ between that commit and HEAD (0: the same code).",
+             "", "| step | commit | commit date | machine | verdict | same / within / differs | files changed since | "
+             "reports | report |", "|---|---|---|---|---|---|---|---|---|"]
+    for step in steps:
+        mine = [r for r in reports if r["step"] == step.name]
+        if not mine:
+            lines.append(f"| {step.name} | - | - | - | no report | - | - | 0 | - |")
+            continue
+        newest = max(mine, key=lambda r: (dates.get(r["commit"]) or "", r["report"]))
+        changed = _git("diff", "--name-only", newest["commit"], "HEAD", "--", "lognav", "data", "notebooks",
+                       "environment.lock", "pyproject.toml") if newest["commit"] else None
+        n_changed = "-" if changed is None else str(len(changed.splitlines()))
+        lines.append(f"| {step.name} | {newest['commit'] or '-'} | {(dates.get(newest['commit']) or '-')[:10]} | "
+                     f"{newest['machine'] or '-'} | {newest['verdict']} | {newest['n_same']} / {newest['n_within']} / "
+                     f"{newest['n_differs']} | {n_changed} | {len(mine)} | `{newest['report']}` |")
+    return "\n".join(lines) + "\n"
+
+
 def write_results_summary(out_dir="paper_results", steps: list[Step] | None = None) -> Path:
     """Write :func:`results_summary` to ``out_dir/results.md`` (atomically)."""
     path = Path(out_dir) / "results.md"
-    atomic_write_text(path, results_summary(out_dir, steps))
+    atomic_write_text(path, results_summary(out_dir, steps) + "\n" + reproduction_ledger(out_dir, steps))
     return path
 
 

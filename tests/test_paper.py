@@ -4,6 +4,7 @@ reproduction report (on small stand-in steps; the real notebooks run in test_not
 from __future__ import annotations
 
 import json
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -14,7 +15,9 @@ from lognav.paper import (
     Step,
     lookup,
     paper_steps,
+    parse_reports,
     report_markdown,
+    reproduction_ledger,
     reproduction_report,
     results_summary,
     run_paper,
@@ -252,3 +255,42 @@ def test_the_report_shows_houses_whose_counts_differ_under_a_reproduced_mean():
               "figures": [], "houses_differ": [{"step": "bench topology", **d} for d in diffs]}
     md = report_markdown(report, "x86_64")
     assert "| bench topology | h1 | `n_pred_rooms` 14 -> 13 |" in md and md.startswith("# Reproduction: reproduced")
+
+
+def _report(rows, only=None):
+    """A report as :func:`reproduction_report` returns it, from ``(step, figure, verdict)`` rows."""
+    figures = [{"step": st, "figure": fig, "committed": 1.0, "this_run": 1.0, "tolerance": 0.01, "verdict": v}
+               for st, fig, v in rows]
+    bad = [f for f in figures if f["verdict"] not in ("same", "within tolerance") and not f["verdict"].startswith("timing")]
+    return {"verdict": "not reproduced" if bad else "reproduced", "n_same": 0, "n_within_tolerance": 0,
+            "n_not_reproduced": len(bad), "n_timings": 0, "figures": figures, "houses_differ": [],
+            **({"only": only, "not_compared": ["bench z"]} if only else {})}
+
+
+def test_the_ledger_names_each_steps_newest_report_and_the_code_changed_since(tmp_path):
+    head, before = (subprocess.run(["git", "rev-parse", "--short=7", ref], capture_output=True, text=True,
+                                   cwd=Path(__file__).parent).stdout.strip() for ref in ("HEAD", "HEAD~1"))
+    if not head:
+        pytest.skip("not a git checkout")
+    older = _report([("bench a", "rate", "differs")], only=["notebook n", "bench a"])
+    newer = _report([("bench a", "rate", "same"), ("bench a", "ratio", "within tolerance"),
+                     ("bench a", "fps", "timing (machine-dependent, not judged)")], only=["bench a"])
+    (tmp_path / f"reproduction_{before or 'fffffff'}_a.md").write_text(report_markdown(older, "x86_64, 3.11.7"))
+    (tmp_path / f"reproduction_{head}_a.md").write_text(report_markdown(newer, "aarch64, 3.11.7"))
+    # a file of several reports, each under its own heading
+    several = "# Reports of two runs\n\n## --only b\n\n" + report_markdown(_report([("bench b", "rate", "same")]), "x86_64, 3.11.7")
+    (tmp_path / "reproduction_abcdef0.md").write_text(several.replace("# Reproduction:", "### Reproduction:"))
+    parsed = parse_reports(tmp_path)
+    assert {(r["report"][:21], r["step"], r["verdict"]) for r in parsed} >= {
+        (f"reproduction_{head}_a"[:21], "bench a", "reproduced"), ("reproduction_abcdef0.", "bench b", "reproduced")}
+    assert [r["verdict"] for r in parsed if r["step"] == "notebook n"] == ["ran"]  # run, nothing to judge
+    rec = Recorder({})
+    steps = [Step("notebook n", ("n.html",), {}, lambda out: None), rec.step("a"), rec.step("b"), rec.step("c")]
+    rows = {line.split(" | ")[0][2:]: line.split(" | ") for line in reproduction_ledger(tmp_path, steps).splitlines()
+            if line.startswith("| notebook") or line.startswith("| bench")}
+    # the newer commit's report speaks for bench a: 1 same, 1 within, the timing not judged; HEAD's own code
+    assert rows["bench a"][1:5] == [head, rows["bench a"][2], "aarch64", "reproduced"]
+    assert rows["bench a"][5:8] == ["1 / 1 / 0", "0", "2"]
+    assert rows["notebook n"][4] == "ran"
+    assert rows["bench b"][1] == "abcdef0" and rows["bench b"][6] == "-"  # no such commit: nothing to count
+    assert rows["bench c"][4] == "no report"
