@@ -180,17 +180,24 @@ NOTHING_COMPARED = "nothing compared"
 """The verdict of a run whose steps have no headline figures (e.g. ``--only 00_scenes``): no proof either way."""
 
 
+def _git(*args) -> str | None:
+    """git's stdout (stripped) in the repository, or None where git fails or is missing."""
+    try:
+        out = subprocess.run(["git", *args], cwd=REPO_ROOT, capture_output=True, text=True, timeout=30)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() if out.returncode == 0 else None
+
+
 def committed_json(relative_path: str, reference_dir: Path):
     """A result file as committed: ``git show HEAD:...`` inside the repository, else the file."""
     reference_dir = Path(reference_dir).resolve()
     path = reference_dir / relative_path
     try:
-        rel = path.relative_to(REPO_ROOT)
-        out = subprocess.run(["git", "show", f"HEAD:{rel.as_posix()}"], cwd=REPO_ROOT, capture_output=True,
-                             text=True, timeout=30)
-        if out.returncode == 0:
-            return json.loads(out.stdout)
-    except (ValueError, OSError, subprocess.SubprocessError, json.JSONDecodeError):
+        shown = _git("show", f"HEAD:{path.relative_to(REPO_ROOT).as_posix()}")
+        if shown is not None:
+            return json.loads(shown)
+    except (ValueError, json.JSONDecodeError):
         pass
     try:
         return json.loads(path.read_text())
@@ -380,12 +387,8 @@ def parse_reports(out_dir="paper_results") -> list[dict]:
     return rows
 
 
-def _git(*args) -> str | None:
-    try:
-        out = subprocess.run(["git", *args], cwd=REPO_ROOT, capture_output=True, text=True, timeout=30)
-    except (OSError, subprocess.SubprocessError):
-        return None
-    return out.stdout.strip() if out.returncode == 0 else None
+LEDGER_PATHS = tuple(dict.fromkeys(g.split("/")[0] for g in SOURCE_GLOBS)) + ("notebooks",)
+"""What "files changed since" counts: the content key's sources and the notebooks."""
 
 
 def reproduction_ledger(out_dir="paper_results", steps: list[Step] | None = None) -> str:
@@ -397,7 +400,9 @@ def reproduction_ledger(out_dir="paper_results", steps: list[Step] | None = None
     """
     steps = steps if steps is not None else paper_steps()
     reports = parse_reports(out_dir)
-    dates = {c: _git("show", "-s", "--format=%cI", c) for c in {r["commit"] for r in reports if r["commit"]}}
+    commits = {r["commit"] for r in reports if r["commit"]}
+    dates = {c: _git("show", "-s", "--format=%cI", c) for c in commits}
+    changed = {c: _git("diff", "--name-only", c, "HEAD", "--", *LEDGER_PATHS) for c in commits}
     lines = ["## Reproduction: each step's newest report", "",
              "Read off the reports kept in `paper_results/reproduction*.md` (each the `reproduction.md` of a run, "
              "most by `--only` on a fresh clone, named by the commit that ran it); the newest per step by its "
@@ -411,9 +416,8 @@ def reproduction_ledger(out_dir="paper_results", steps: list[Step] | None = None
             lines.append(f"| {step.name} | - | - | - | no report | - | - | 0 | - |")
             continue
         newest = max(mine, key=lambda r: (dates.get(r["commit"]) or "", r["report"]))
-        changed = _git("diff", "--name-only", newest["commit"], "HEAD", "--", "lognav", "data", "notebooks",
-                       "environment.lock", "pyproject.toml") if newest["commit"] else None
-        n_changed = "-" if changed is None else str(len(changed.splitlines()))
+        files = changed.get(newest["commit"])
+        n_changed = "-" if files is None else str(len(files.splitlines()))
         lines.append(f"| {step.name} | {newest['commit'] or '-'} | {(dates.get(newest['commit']) or '-')[:10]} | "
                      f"{newest['machine'] or '-'} | {newest['verdict']} | {newest['n_same']} / {newest['n_within']} / "
                      f"{newest['n_differs']} | {n_changed} | {len(mine)} | `{newest['report']}` |")
