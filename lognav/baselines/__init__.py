@@ -263,6 +263,10 @@ def get_method(name: str) -> MethodSpec:
     return METHODS[name]
 
 
+PEER_MODULES = ("cow", "l3mvn", "esc", "vlfm")
+"""The peers' modules under :mod:`lognav.baselines`, each with ``NAME``, ``TASKS``, ``PRIOR_MAP``,
+``SUMMARY`` and ``make(context)``; registered in this order on first use."""
+
 _BUILTINS_DONE = False
 
 
@@ -273,10 +277,14 @@ def _register_builtins() -> None:
     if _BUILTINS_DONE:
         return
     _BUILTINS_DONE = True
-    from . import cow, lognav_agent
+    import importlib
 
-    if cow.NAME not in METHODS:
-        register_method(cow.NAME, cow.make, cow.TASKS, cow.PRIOR_MAP, cow.SUMMARY)
+    from . import lognav_agent
+
+    for module_name in PEER_MODULES:
+        peer = importlib.import_module(f"{__name__}.{module_name}")
+        if peer.NAME not in METHODS:
+            register_method(peer.NAME, peer.make, peer.TASKS, peer.PRIOR_MAP, peer.SUMMARY)
     # LOG-Nav and its ablations: one entry each of lognav_agent.VARIANTS
     for name, config in lognav_agent.VARIANTS.items():
         if name not in METHODS:
@@ -284,5 +292,5 @@ def _register_builtins() -> None:
                             lognav_agent.SUMMARIES[name], oracle=config.oracle)
 
 
-__all__ = ["ALL_TASKS", "METHODS", "EpisodeReport", "EpisodeRunner", "Goal", "HouseContext", "MethodSpec",
+__all__ = ["ALL_TASKS", "METHODS", "PEER_MODULES", "EpisodeReport", "EpisodeRunner", "Goal", "HouseContext", "MethodSpec",
            "NavigationPolicy", "available_methods", "execution_counts", "get_method", "register_method"]

@@ -148,28 +148,53 @@ class CowPolicy(FrontierExplorer):
         """(n,) float in [0, 1]: the goal text's softmax share for each crop ((64, 64, 3) uint8)."""
         if not crops:
             return np.zeros(0)
-        sims = self.encoder.encode_image(crops) @ self._goal_embeddings.T  # (n, 1 + k) cosines
-        z = sims / self.cow.temperature
+        return self._goal_share(self.encoder.encode_image(crops))
+
+    def _goal_share(self, embeddings: np.ndarray) -> np.ndarray:
+        """(n,) float in [0, 1]: the goal text's softmax share for crop embeddings (n, d)."""
+        z = embeddings @ self._goal_embeddings.T / self.cow.temperature  # (n, 1 + k) cosines, scaled
         z -= z.max(axis=1, keepdims=True)
         p = np.exp(z)
         return p[:, 0] / p.sum(axis=1)
+
+    def segments(self, obs: Observation) -> list:
+        """The frame's segments worth scoring: (h, w) bool masks of at least ``min_pixels`` pixels
+        with some depth (the renderer's instance masks, used only as class-agnostic masks)."""
+        ids, counts = np.unique(obs.instance, return_counts=True)
+        masks = [obs.instance == i for i, n in zip(ids, counts) if i > 0 and n >= self.cow.min_pixels]
+        return [m for m in masks if (obs.depth[m] > 0).any()]
 
     def detect(self, obs: Observation) -> tuple[float, np.ndarray | None]:
         """The most confident segment of one frame: (confidence, its points (k, 3) world frame [m]
         or None when no segment is scored).
 
-        Segments are the renderer's instance masks, used only as class-agnostic masks.
+        The crops are embedded once; :meth:`observe` sees them too (a subclass's semantic map).
         """
-        ids, counts = np.unique(obs.instance, return_counts=True)
-        segments = [obs.instance == i for i, n in zip(ids, counts) if i > 0 and n >= self.cow.min_pixels]
-        segments = [m for m in segments if (obs.depth[m] > 0).any()]
+        segments = self.segments(obs)
         if not segments:
+            self.observe(obs, [], np.zeros((0, getattr(self.encoder, "dim", 0)), np.float32), None, None)
             return 0.0, None
-        conf = self.confidences([crop_instance(obs.rgb, m) for m in segments])
-        best = int(np.argmax(conf))
+        embeddings = self.encoder.encode_image([crop_instance(obs.rgb, m) for m in segments])
+        conf = self._goal_share(embeddings)
         p_world, valid, _, _ = backproject_grid(obs.depth, obs.intrinsics, obs.world_T_cam)
-        mask = segments[best] & valid
-        return float(conf[best]), p_world[mask]
+        self.observe(obs, segments, embeddings, p_world, valid)
+        best = int(np.argmax(conf))
+        return float(conf[best]), p_world[segments[best] & valid]
+
+    def observe(self, obs: Observation, segments: list, embeddings: np.ndarray, p_world, valid) -> None:
+        """What a frame shows beyond the target (nothing for CoW, which keeps no semantic map).
+
+        Parameters
+        ----------
+        obs : Observation
+        segments : list of (h, w) bool
+        embeddings : (n, d) float32
+            The image tower's embedding of each segment's crop.
+        p_world : (h, w, 3) float or None
+            World frame [m]: each pixel's back-projected point.
+        valid : (h, w) bool or None
+            Pixels with depth.
+        """
 
     # -- the Policy interface ------------------------------------------------------------------
     def reset(self, first: StepResult) -> None:
