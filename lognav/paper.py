@@ -38,8 +38,26 @@ QUICK_PARAMETERS = {
     "00_scenes": {"width": 160, "height": 120},
     "01_scene_representation": {"n_rooms": 4, "width": 160, "height": 120, "field_steps": 40},
     "02_navigation_episode": {"n_rooms": 4, "width": 160, "height": 120, "field_steps": 40, "replay": False, "goal": "bed"},
+    "03_tab_sim": {"profile": "smoke"},
+    "07_fig_ablation_global": {"profile": "smoke"},
 }
 """Small parameters per notebook for ``--quick`` runs and the tests (tests/test_notebooks.py)."""
+
+def _table_figures(methods, tasks, tolerance: float) -> tuple[Figure, ...]:
+    return tuple(Figure(f"figures.{m}_{t}_{k}", tolerance) for m in methods for t in tasks for k in ("sr", "spl"))
+
+
+NOTEBOOK_HEADLINES = {
+    "03_tab_sim": ("tab_sim.json", _table_figures(("cow", "l3mvn", "esc", "vlfm", "pixnav", "hovsg"),
+                                                  ("objectnav", "instancenav_text"), 0.03)
+                   + _table_figures(("lognav",), ("objectnav", "instancenav_text", "instancenav_image"), 0.03)),
+    "07_fig_ablation_global": ("fig_ablation_global.json",
+                               tuple(Figure(f"figures.{m}_{b}_spl", 0.05) for m in ("lognav", "lognav_no_global")
+                                     for b in ("0-3m", "3-6m", "6-9m", "9-12m", "ge12m"))),
+}
+"""Notebooks whose table joins the headline figures: notebook stem -> (the JSON it writes, its
+figures). A rerun on one machine gives the same records (the tolerance is for another machine's
+floating point: a different stop in a few of some 240 episodes per method)."""
 
 SOURCE_GLOBS = ("lognav/**/*.py", "data/**/*", "environment.lock", "pyproject.toml")
 """Files whose content every step's key includes (relative to the repository)."""
@@ -141,8 +159,10 @@ def paper_steps(quick: bool = False, notebooks_dir=None, benchmarks=None) -> lis
     steps = []
     for nb in sorted(notebooks_dir.glob("[0-9][0-9]_*.ipynb")):
         params = dict(QUICK_PARAMETERS.get(nb.stem, {})) if quick else {}
-        steps.append(Step(f"notebook {nb.stem}", _notebook_outputs(nb),
-                          {"notebook": _sha256_file(nb), "parameters": params}, _notebook_action(nb, params)))
+        table, headline = NOTEBOOK_HEADLINES.get(nb.stem, (None, ()))
+        outputs = ((table,) if table else ()) + _notebook_outputs(nb)
+        steps.append(Step(f"notebook {nb.stem}", outputs, {"notebook": _sha256_file(nb), "parameters": params},
+                          _notebook_action(nb, params), headline if not quick else ()))
     for spec in (benchmarks or BENCHMARKS).values():
         params = {**spec.params, **(spec.quick if quick else {})}
         steps.append(Step(f"bench {spec.name}", (f"bench/{spec.output_name}",), {"parameters": params},
@@ -334,12 +354,13 @@ def results_summary(out_dir="paper_results", steps: list[Step] | None = None) ->
              "tree was not clean or changed during the run. Timings depend on the machine and on what else ran.", "",
              "| benchmark | commit | machine | created | minutes | headline figures |", "|---|---|---|---|---|---|"]
     for step in steps:
-        if not step.name.startswith("bench "):
+        if not step.name.startswith("bench ") and not step.headline:
             continue
+        label_ = step.name[6:] if step.name.startswith("bench ") else step.name
         try:
             data = json.loads((out_dir / step.outputs[0]).read_text())
         except (OSError, json.JSONDecodeError):
-            lines.append(f"| {step.name[6:]} | - | - | - | - | not run (no `{step.outputs[0]}`) |")
+            lines.append(f"| {label_} | - | - | - | - | not run (no `{step.outputs[0]}`) |")
             continue
         prov = data.get("provenance") or {}
         commit = str(prov.get("git_commit") or "-")
@@ -355,7 +376,7 @@ def results_summary(out_dir="paper_results", steps: list[Step] | None = None) ->
             value = lookup(data, fig.key)
             label = fig.key.split(".")[-1] + (" (timing)" if fig.timing else "")
             figures.append(f"{label} {_fmt(value)}")
-        lines.append(f"| {step.name[6:]} | {short} | {machine} | {str(prov.get('created', '-'))[:10]} | {minutes} | "
+        lines.append(f"| {label_} | {short} | {machine} | {str(prov.get('created', '-'))[:10]} | {minutes} | "
                      + "; ".join(figures) + " |")
     return "\n".join(lines) + "\n"
 

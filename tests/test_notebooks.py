@@ -45,7 +45,53 @@ NOTEBOOKS = {
             "02_task.json": 500,
         },
     },
+    "03_tab_sim.ipynb": {
+        "outputs": {"tab_sim.csv": 300, "tab_sim.md": 1_000, "tab_sim_episodes.csv": 200, "tab_sim.json": 500,
+                    "tab_sim.png": 10_000},
+        "check": "check_tab_sim",
+    },
+    "07_fig_ablation_global.ipynb": {
+        "outputs": {"fig_ablation_global.csv": 100, "fig_ablation_global.md": 300, "fig_ablation_global.json": 300,
+                    "fig_ablation_global.png": 10_000},
+        "check": "check_fig_ablation_global",
+    },
 }
+
+
+def check_fig_ablation_global(out_dir: Path) -> None:
+    """Both methods' rows read back, on the same episodes, in range, the bins ordered."""
+    import csv
+
+    rows = list(csv.DictReader((out_dir / "fig_ablation_global.csv").open()))
+    assert {r["method"] for r in rows} == {"lognav", "lognav_no_global"}
+    for method in ("lognav", "lognav_no_global"):
+        mine = [r for r in rows if r["method"] == method]
+        assert sum(int(r["n"]) for r in mine) == 2  # the smoke profile's two episodes, each in one bin
+        assert all(0.0 <= float(r["spl"]) <= float(r["sr"]) <= 1.0 for r in mine)
+        assert [float(r["lo_m"]) for r in mine] == sorted(float(r["lo_m"]) for r in mine)
+
+
+def check_tab_sim(out_dir: Path) -> None:
+    """The smoke table's numbers read back: every method of the profile measured, in range, SPL <= SR,
+    the paper's rows present and marked as cited, the JSON's figures those of the CSV."""
+    import csv
+
+    from lognav.eval.tables import PROFILES
+
+    rows = list(csv.DictReader((out_dir / "tab_sim.csv").open()))
+    ours = [r for r in rows if r["cited"] == "False"]
+    cited = [r for r in rows if r["cited"] == "True"]
+    config = PROFILES["smoke"]
+    pooled = {r["method"]: r for r in ours if r["suite"] == "all" and r["task"] == "objectnav"}
+    assert set(pooled) == set(config.methods)
+    for r in ours:
+        sr, spl, n = float(r["sr"]), float(r["spl"]), int(r["n"])
+        assert 0.0 <= spl <= sr <= 1.0 and n == config.episodes_per_task * len(config.procedural_seeds)
+        assert float(r["sr_lo"]) <= sr <= float(r["sr_hi"])
+    assert {r["method"] for r in cited} >= {"cow", "zson", "psl", "hovsg", "lognav"} and all(r["n"] == "" for r in cited)
+    figures = json.loads((out_dir / "tab_sim.json").read_text())["figures"]
+    assert figures["lognav_objectnav_sr"] == float(pooled["lognav"]["sr"])
+    assert "| CoW (`cow`) |" in (out_dir / "tab_sim.md").read_text()
 
 ALL = sorted(p.name for p in (REPO / "notebooks").glob("*.ipynb"))
 
@@ -120,6 +166,8 @@ def test_notebook_runs(name, kernel, tmp_path):
             assert not is_blank(path), f"{fname} is blank"
         if path.suffix == ".html":
             assert "new MeshCat.Viewer" in path.read_text(), f"{fname} is not a meshcat page"
+    if "check" in spec:
+        globals()[spec["check"]](out_dir)
     # figures are displayed inline, not only saved
     pngs = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])
             if "image/png" in o.get("data", {})]

@@ -1,6 +1,6 @@
 """The benchmarks' house suites."""
 
-from lognav.bench.suites import house_suites
+from lognav.eval.suites import house_suites
 
 
 def test_suites_in_order_with_names_and_seeds():

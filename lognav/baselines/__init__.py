@@ -263,7 +263,7 @@ def get_method(name: str) -> MethodSpec:
     return METHODS[name]
 
 
-PEER_MODULES = ("cow", "l3mvn", "esc", "vlfm")
+PEER_MODULES = ("cow", "l3mvn", "esc", "vlfm", "pixnav", "hovsg")
 """The peers' modules under :mod:`lognav.baselines`, each with ``NAME``, ``TASKS``, ``PRIOR_MAP``,
 ``SUMMARY`` and ``make(context)``; registered in this order on first use."""
 

@@ -49,6 +49,7 @@ from ..planning.grid import planning_mask, smooth_path
 from ..sim.camera import CameraConfig, Observation, backproject_grid
 from ..sim.env import Action, EpisodeLog, StepResult
 from . import EpisodeReport, Goal, HouseContext, execution_counts
+from .params import tuned_config
 
 NAME = "cow"
 TASKS = ("objectnav", "instancenav_text")
@@ -345,7 +346,7 @@ def _cells_mask(occ: OccupancyMap, xy: np.ndarray) -> np.ndarray:
 
 def make(context: HouseContext) -> CowPolicy:
     """The registry's factory: CoW for one house (``context.config``: a :class:`CowConfig` or None)."""
-    return CowPolicy(context.encoder, context.camera, context.config)
+    return CowPolicy(context.encoder, context.camera, context.config or tuned_config(NAME, CowConfig))
 
 
 __all__ = ["CowConfig", "CowPolicy", "make"]

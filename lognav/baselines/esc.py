@@ -32,8 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import HouseContext
-from . import commonsense
+from . import HouseContext, commonsense
+from .params import tuned_config
 from .semantic_frontier import SemanticFrontierConfig, SemanticFrontierPolicy, goal_category, goal_room
 
 NAME = "esc"
@@ -82,7 +82,7 @@ class EscPolicy(SemanticFrontierPolicy):
 
 def make(context: HouseContext) -> EscPolicy:
     """The registry's factory (``context.config``: an :class:`EscConfig` or None)."""
-    return EscPolicy(context.encoder, context.camera, context.config)
+    return EscPolicy(context.encoder, context.camera, context.config or tuned_config(NAME, EscConfig))
 
 
 __all__ = ["EscConfig", "EscPolicy", "make"]

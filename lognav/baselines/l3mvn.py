@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import HouseContext
+from .params import tuned_config
 from .semantic_frontier import SemanticFrontierConfig, SemanticFrontierPolicy
 
 NAME = "l3mvn"
@@ -67,7 +68,7 @@ class L3mvnPolicy(SemanticFrontierPolicy):
 
 def make(context: HouseContext) -> L3mvnPolicy:
     """The registry's factory (``context.config``: an :class:`L3mvnConfig` or None)."""
-    return L3mvnPolicy(context.encoder, context.camera, context.config)
+    return L3mvnPolicy(context.encoder, context.camera, context.config or tuned_config(NAME, L3mvnConfig))
 
 
 __all__ = ["L3mvnConfig", "L3mvnPolicy", "make"]

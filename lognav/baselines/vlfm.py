@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import HouseContext
+from .params import tuned_config
 from .semantic_frontier import SemanticFrontierConfig, SemanticFrontierPolicy
 
 NAME = "vlfm"
@@ -141,7 +142,7 @@ class VlfmPolicy(SemanticFrontierPolicy):
 
 def make(context: HouseContext) -> VlfmPolicy:
     """The registry's factory (``context.config``: a :class:`VlfmConfig` or None)."""
-    return VlfmPolicy(context.encoder, context.camera, context.config)
+    return VlfmPolicy(context.encoder, context.camera, context.config or tuned_config(NAME, VlfmConfig))
 
 
 __all__ = ["VlfmConfig", "VlfmPolicy", "make"]

@@ -34,7 +34,7 @@ from ..pipeline import in_processes, record_scenes, scene_content
 from ..planning.local_planner import LocalPlanner
 from ..provenance import code_digest, imported_files, provenance, write_json
 from ..seeds import DEFAULT_EVAL_HOUSES
-from .suites import house_suites
+from ..eval.suites import house_suites
 
 PAPER_MP3D = {"objectnav": {"sr": 0.856, "spl": 0.797}, "instancenav_text": {"sr": 0.786, "spl": 0.701},
               "instancenav_image": {"sr": 0.673, "spl": 0.582}}
@@ -57,7 +57,7 @@ SUITES = (("procedural_", "procedural_"), ("procthor_", "procthor_"), ("homes_",
 
 
 def _houses(seeds, n_procthor: int, home_seeds=()) -> list:
-    """``(name, loader)`` of each house (:func:`lognav.bench.suites.house_suites`)."""
+    """``(name, loader)`` of each house (:func:`lognav.eval.suites.house_suites`)."""
     return [(h.name, h.load) for h in house_suites(seeds, n_procthor, home_seeds)]
 
 

@@ -35,7 +35,7 @@ from ..pipeline import map_scene, map_scenes
 from ..provenance import provenance, write_json
 from ..scenes.navigability import NavGrid
 from ..seeds import DEFAULT_EVAL_HOUSES, TUNE_HOUSE_SEEDS
-from .suites import house_suites
+from ..eval.suites import house_suites
 
 TUNE_HOUSES = tuple(range(9000, 9006))
 """Tuning houses of ``split="tune"`` (from :data:`lognav.seeds.TUNE_HOUSE_SEEDS`)."""

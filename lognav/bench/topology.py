@@ -60,7 +60,7 @@ from ..scenes.model import Scene
 from ..scenes.navigability import NavGrid
 from ..seeds import DEFAULT_EVAL_HOUSES, EVAL_HOUSE_SEEDS, TUNE_HOUSE_SEEDS
 from ..sim.camera import Camera, CameraConfig, camera_pose
-from .suites import house_suites
+from ..eval.suites import house_suites
 
 TUNE_ROW_HOUSES = (*range(9000, 9006), *range(9020, 9024))
 """Procedural (row) houses of ``split="tune"``: tuning seeds."""
@@ -326,7 +326,7 @@ def type_accuracy_by_region(type_pairs) -> dict:
 
 # -- the benchmark -------------------------------------------------------------------------------------
 def _houses(seeds, n_procthor: int, home_seeds=(), procthor_split: str = "eval") -> list:
-    """``(set, name, loader)`` triples (:func:`lognav.bench.suites.house_suites`)."""
+    """``(set, name, loader)`` triples (:func:`lognav.eval.suites.house_suites`)."""
     return [(h.suite, h.name, h.load) for h in house_suites(seeds, n_procthor, home_seeds, procthor_split)]
 
 

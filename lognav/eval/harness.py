@@ -84,6 +84,9 @@ class HarnessConfig:
     """Exploration image width [px] of the prior map (methods with ``prior_map`` only)."""
     map_height: int = 240
     """Exploration image height [px] of the prior map."""
+    field_steps: int | None = None
+    """Training steps of the prior map's neural field; None: the mapping default (the paper's).
+    Fewer only for smoke runs."""
 
 
 class FrameLimitEnv(Env):
@@ -251,11 +254,17 @@ def run_method(name: str, scene, records_path, config: HarnessConfig | None = No
     prior_map = None
     if spec.prior_map:
         def prior_map():
+            from dataclasses import replace
+
             from ..explore.config import ExplorationConfig
+            from ..memory.mapping import MappingConfig
             from ..pipeline import map_scene
 
-            return map_scene(scene, ExplorationConfig(width=cfg.map_width, height=cfg.map_height), encoder=encoder,
-                             seed=0, cache_dir=cache_dir, progress=False)
+            mapping = MappingConfig()
+            if cfg.field_steps is not None:
+                mapping = replace(mapping, field=replace(mapping.field, steps=int(cfg.field_steps)))
+            return map_scene(scene, ExplorationConfig(width=cfg.map_width, height=cfg.map_height), mapping,
+                             encoder=encoder, seed=0, cache_dir=cache_dir, progress=False)
     method = None  # made on the first episode to run: a finished house loads nothing
     rescored = False
     with torch_threads(1):  # the same records on any core count (lognav.determinism)

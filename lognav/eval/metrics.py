@@ -73,3 +73,37 @@ def distance_to_goal(final_distances) -> float:
     """Mean geodesic distance from where the agent stopped to the goal [m] (habitat ``DistanceToGoal``)."""
     (d,) = _arrays(final_distances)
     return float(d.mean())
+
+
+Z_95 = 1.959963984540054
+"""The standard normal's 97.5% quantile: two-sided 95% intervals."""
+
+
+def wilson_interval(successes: int, n: int, z: float = Z_95) -> tuple[float, float]:
+    """The Wilson score interval of a success rate (Wilson 1927, JASA 22(158); Brown, Cai, DasGupta
+    2001, Statist. Sci. 16(2), who recommend it for small ``n`` over the normal interval).
+
+    ``(p + z^2/2n -+ z sqrt(p(1-p)/n + z^2/4n^2)) / (1 + z^2/n)`` with ``p = k / n``; ``(0, 1)`` for
+    ``n = 0``.
+    """
+    k, n = int(successes), int(n)
+    if n < 0 or not 0 <= k <= n:
+        raise ValueError(f"need 0 <= successes <= n, got {k} of {n}")
+    if n == 0:
+        return 0.0, 1.0
+    p = k / n
+    centre = p + z * z / (2 * n)
+    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    denom = 1 + z * z / n
+    return float(max((centre - half) / denom, 0.0)), float(min((centre + half) / denom, 1.0))
+
+
+def mean_interval(values, z: float = Z_95, bounds=(0.0, 1.0)) -> tuple[float, float]:
+    """The normal (central-limit) interval of a mean, e.g. of per-episode SPL terms
+    ``S_i l_i / max(p_i, l_i)``: ``mean -+ z s / sqrt(n)`` (``s`` the sample standard deviation),
+    clipped to ``bounds``; the whole of ``bounds`` for fewer than two values."""
+    v = np.asarray(values, float).reshape(-1)
+    if v.size < 2:
+        return float(bounds[0]), float(bounds[1])
+    half = z * v.std(ddof=1) / np.sqrt(v.size)
+    return float(max(v.mean() - half, bounds[0])), float(min(v.mean() + half, bounds[1]))
