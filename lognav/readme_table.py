@@ -83,8 +83,21 @@ def lookup(data: dict, dotted: str):
     return data
 
 
+NOTEBOOK_TABLES = {"tab_sim": "03_tab_sim", "fig_ablation_global": "07_fig_ablation_global"}
+"""Tables written by notebooks (``paper_results/NAME.json``) -> the notebook; a row's ``bench``
+may name one of them."""
+
+
+def _source(name: str) -> tuple[str, str]:
+    """(the file that makes ``name``, its JSON) as repository paths."""
+    if name in NOTEBOOK_TABLES:
+        return f"notebooks/{NOTEBOOK_TABLES[name]}.ipynb", f"paper_results/{name}.json"
+    spec = BENCHMARKS[name]
+    return spec.module.replace(".", "/") + ".py", f"paper_results/bench/{spec.output_name}"
+
+
 def _load(bench_dir: Path, name: str) -> dict:
-    data = json.loads((bench_dir / BENCHMARKS[name].output_name).read_text())
+    data = json.loads((bench_dir.parent / _source(name)[1].split("/", 1)[1]).read_text())
     if "figures" not in data:  # the flat benchmarks: figure -> number at the top
         data = {**data, "figures": data}
     return data
@@ -104,10 +117,8 @@ def render(repo_root: Path | str = REPO_ROOT) -> str:
         ours = " / ".join(_fmt(lookup(data, k)) for k in row.keys)
         paper = " / ".join(_fmt(k if k.startswith("=") else lookup(data, k)) for k in row.paper) or "--"
         commit = str(data.get("provenance", {}).get("git_commit", ""))[:7]
-        spec = BENCHMARKS[row.bench]
-        source = spec.module.replace(".", "/") + ".py"
-        made_by = (f"[`{row.bench}`]({source}) "
-                   f"([json](paper_results/bench/{spec.output_name}){', ' + commit if commit else ''})")
+        source, result = _source(row.bench)
+        made_by = f"[`{row.bench}`]({source}) ([json]({result}){', ' + commit if commit else ''})"
         lines.append(f"| {row.label} | {paper} | {ours} | {made_by} |")
     return "\n".join(lines) + "\n"
 

@@ -133,9 +133,19 @@ class SemanticTexts:
     """
 
     def __init__(self, encoder):
-        self.categories = encoder.encode_text([caption(c) for c in OBJECT_CATEGORIES]).astype(np.float32)
-        rooms = encoder.encode_text([caption(c, r) for c in OBJECT_CATEGORIES for r in REGION_TYPES])
-        self.rooms = rooms.reshape(len(OBJECT_CATEGORIES), len(REGION_TYPES), -1).astype(np.float32)
+        key = getattr(encoder, "name", None)
+        cached = _TEXTS.get(key) if key is not None else None
+        if cached is None:
+            categories = encoder.encode_text([caption(c) for c in OBJECT_CATEGORIES]).astype(np.float32)
+            rooms = encoder.encode_text([caption(c, r) for c in OBJECT_CATEGORIES for r in REGION_TYPES])
+            cached = (categories, rooms.reshape(len(OBJECT_CATEGORIES), len(REGION_TYPES), -1).astype(np.float32))
+            if key is not None:  # 506 captions: 7 s a house otherwise, the same every time
+                _TEXTS[key] = cached
+        self.categories, self.rooms = cached
+
+
+_TEXTS: dict = {}
+"""Encoder name -> (categories, rooms) embeddings, once per process."""
 
 
 def goal_category(encoder, text: str, categories: np.ndarray, min_cos: float) -> int | None:

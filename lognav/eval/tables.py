@@ -354,8 +354,9 @@ def run_sim_table(config: SimTableConfig | None = None, out_dir="paper_results",
         if not r["cited"] and r["suite"] == "all":
             for k in ("sr", "spl", "n"):
                 figures[f"{r['method']}_{r['task']}_{k}"] = r[k]
+    paper = {f"{r['method']}_{r['task']}_{k}": r[k] for r in rows if r["cited"] for k in ("sr", "spl")}
     seconds = round(time.perf_counter() - t0, 1)
-    write_json(files["json"], {"artifact": "exp_sim", "figures": figures, "rows": rows,
+    write_json(files["json"], {"artifact": "exp_sim", "figures": figures, "paper": paper, "rows": rows,
                                "provenance": provenance(asdict(config),
                                                         seeds={"procedural": list(config.procedural_seeds),
                                                                "homes": list(config.home_seeds)},
