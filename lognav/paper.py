@@ -39,7 +39,9 @@ QUICK_PARAMETERS = {
     "01_scene_representation": {"n_rooms": 4, "width": 160, "height": 120, "field_steps": 40},
     "02_navigation_episode": {"n_rooms": 4, "width": 160, "height": 120, "field_steps": 40, "replay": False, "goal": "bed"},
     "03_tab_sim": {"profile": "smoke"},
+    "04_tab_real": {"profile": "smoke"},
     "07_fig_ablation_global": {"profile": "smoke"},
+    "08_tab_ablation_local": {"profile": "smoke"},
 }
 """Small parameters per notebook for ``--quick`` runs and the tests (tests/test_notebooks.py)."""
 
@@ -51,6 +53,11 @@ NOTEBOOK_HEADLINES = {
     "03_tab_sim": ("tab_sim.json", _table_figures(("cow", "l3mvn", "esc", "vlfm", "pixnav", "hovsg"),
                                                   ("objectnav", "instancenav_text"), 0.03)
                    + _table_figures(("lognav",), ("objectnav", "instancenav_text", "instancenav_image"), 0.03)),
+    "04_tab_real": ("tab_real.json", tuple(Figure(f"figures.{t}_{g}_sr", 0.2) for t in ("chair", "sink", "couch")
+                                           for g in ("text", "image"))),
+    "08_tab_ablation_local": ("tab_ablation_local.json",
+                              tuple(Figure(f"figures.{p}_{n}_success", 2) for p in ("without_local_planning", "lognav")
+                                    for n in range(4))),
     "07_fig_ablation_global": ("fig_ablation_global.json",
                                tuple(Figure(f"figures.{m}_{b}_spl", 0.05) for m in ("lognav", "lognav_no_global")
                                      for b in ("0-3m", "3-6m", "6-9m", "9-12m", "ge12m"))),

@@ -50,12 +50,37 @@ NOTEBOOKS = {
                     "tab_sim.png": 10_000},
         "check": "check_tab_sim",
     },
+    "04_tab_real.ipynb": {
+        "outputs": {"tab_real.csv": 200, "tab_real.md": 500, "tab_real.json": 500, "tab_real.png": 10_000},
+        "check": "check_robot_table",
+    },
+    "08_tab_ablation_local.ipynb": {
+        "outputs": {"tab_ablation_local.csv": 100, "tab_ablation_local.md": 400, "tab_ablation_local.json": 500,
+                    "tab_ablation_local.png": 10_000},
+        "check": "check_robot_table",
+    },
     "07_fig_ablation_global.ipynb": {
         "outputs": {"fig_ablation_global.csv": 100, "fig_ablation_global.md": 300, "fig_ablation_global.json": 300,
                     "fig_ablation_global.png": 10_000},
         "check": "check_fig_ablation_global",
     },
 }
+
+
+def check_robot_table(out_dir: Path) -> None:
+    """A robot table read back: every row of the paper's present, one trial a row (two planners for
+    the ablation), counts within the trials, the paper's numbers beside ours."""
+    (name, n_rows, planners), = [spec for spec in (("tab_real", 6, 1), ("tab_ablation_local", 4, 2))
+                                 if (out_dir / f"{spec[0]}.json").is_file()]
+    data = json.loads((out_dir / f"{name}.json").read_text())
+    assert len(data["rows"]) == n_rows and len(data["trials"]) == n_rows * planners
+    for trial in data["trials"]:
+        assert trial["path_length_m"] >= 0 and trial["sim_time_s"] >= 0 and isinstance(trial["success"], bool)
+    if name == "tab_real":
+        assert all(r["sr"] in ("0/1", "1/1") and r["trials"] == 1 for r in data["rows"])
+    else:
+        assert all(r["lognav_trials"] == r["without_local_planning_trials"] == 1 for r in data["rows"])
+    assert "10/10" in (out_dir / f"{name}.md").read_text()  # the paper's, cited beside ours
 
 
 def check_fig_ablation_global(out_dir: Path) -> None:

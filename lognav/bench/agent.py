@@ -44,7 +44,7 @@ from ..seeds import DEFAULT_EVAL_HOUSES
 from ..sim.camera import CameraConfig
 from ..sim.env import Env
 from ..sim.robot import Pose2D
-from .changes import mapped_house, route_changes
+from ..eval.changed_houses import mapped_house, route_changes
 
 
 def agent_tasks(seeds, tasks_per_house: int, seed: int) -> list[dict]:

@@ -24,62 +24,14 @@ from tqdm.auto import tqdm
 
 from ..agent.loop import AgentLoopConfig, Instruction, NavigationAgent
 from ..encoders import load_encoder
-from ..explore.config import ExplorationConfig
-from ..memory.topology import TopoGraph
-from ..pipeline import map_scene
+from ..eval.changed_houses import mapped_house, route_changes
 from ..planning.local_planner import LocalPlanner
 from ..provenance import provenance, write_json
-from ..scenes.changes import CHANGE_KINDS, block_route
-from ..scenes.navigability import NavGrid
-from ..scenes.procedural import generate_house
+from ..scenes.changes import CHANGE_KINDS
 from ..seeds import DEFAULT_EVAL_HOUSES
 from ..sim.camera import CameraConfig
 from ..sim.env import Env
 from ..sim.robot import Pose2D
-
-
-def _pairs(grid: NavGrid, n: int, rng, min_distance: float = 5.0) -> list:
-    out, tries = [], 0
-    while len(out) < n and tries < 100 * n:
-        tries += 1
-        a, b = grid.sample_positions(2, rng)
-        d = grid.geodesic_distance(a, b)
-        if np.isfinite(d) and d >= min_distance:
-            out.append((a, b))
-    return out
-
-
-def mapped_house(house: int, encoder):
-    """A procedural EVAL house with its map (the query bench's: 320x240, exploration seed 0), G and the
-    true grid: ``(scene, mapped, graph, grid)``."""
-    scene = generate_house(int(house))
-    mapped = map_scene(scene, ExplorationConfig(width=320, height=240), encoder=encoder, seed=0, progress=False)
-    return scene, mapped, TopoGraph.from_dict(mapped.bundle.graph), NavGrid(scene)
-
-
-def route_changes(scene, grid: NavGrid, rng, kind_of, n: int, n_pairs: int, need_route: bool = False):
-    """Up to ``n`` tasks in the house changed on their way: ``(a, b, changed, what, changed_grid, route_exists)``.
-
-    Start/goal pairs (:func:`_pairs`, ``n_pairs`` drawn) get a change of kind ``kind_of(k)`` (k = tasks
-    so far) on their true shortest path (:func:`~lognav.scenes.changes.block_route`); pairs with no
-    place for it, with an end the change covers, or (``need_route``) with no way left, are skipped.
-    """
-    done = 0
-    for a, b in _pairs(grid, n_pairs, rng):
-        if done >= n:
-            return
-        change = block_route(scene, grid, grid.shortest_path(a, b), kind_of(done), rng)
-        if change is None:
-            continue
-        changed, what = change
-        cgrid = NavGrid(changed)
-        if not (cgrid.is_traversable(a) and cgrid.is_traversable(b)):
-            continue
-        route = bool(np.isfinite(cgrid.geodesic_distance(a, b)))
-        if need_route and not route:
-            continue
-        done += 1
-        yield a, b, changed, what, cgrid, route
 
 
 def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES[:5], tasks_per_kind: int = 3, seed: int = 0,

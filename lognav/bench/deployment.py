@@ -26,7 +26,7 @@ from ..seeds import DEFAULT_EVAL_HOUSES
 from ..sim.camera import CameraConfig
 from ..sim.physics import PhysicsEnv
 from ..sim.robot import Pose2D
-from .changes import mapped_house, route_changes
+from ..eval.changed_houses import mapped_house, route_changes
 
 
 def run(out_dir="paper_results/bench", seeds=DEFAULT_EVAL_HOUSES[:3], tasks_per_house: int = 4,

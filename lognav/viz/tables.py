@@ -92,4 +92,70 @@ def plot_distance_ablation(rows: list[dict], metric: str = "spl", path=None, pro
     return fig
 
 
-__all__ = ["plot_distance_ablation", "plot_sim_table"]
+def _fraction(count) -> float:
+    """``"7/10"`` or ``[7, 10]`` -> 0.7."""
+    k, n = (count.split("/") if isinstance(count, str) else count)
+    return int(k) / int(n)
+
+
+def plot_real_table(rows: list[dict], paper: list[dict], path=None, provenance: dict | None = None):
+    """SR per row of Table ``exp_real``: ours (bars) and the paper's (black lines).
+
+    Parameters
+    ----------
+    rows : list of dict
+        :func:`lognav.eval.robot_tables.real_rows`.
+    paper : list of dict
+        The paper's rows (``artifact("exp_real")["rows"]``), in the same order.
+    """
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.0, 3.2))
+    for i, (r, p) in enumerate(zip(rows, paper)):
+        ax.bar(i, _fraction(r["sr"]), color="#3b75af")
+        ax.plot([i - 0.4, i + 0.4], [_fraction(p["sr"])] * 2, color="black", lw=2.0)
+    ax.set_xticks(range(len(rows)), [f"{r['target']} ({r['goal']})\n{r['obstacles']} obst." for r in rows], fontsize=8)
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("SR (bars: ours, simulated; line: paper, real robot)", fontsize=8)
+    fig.tight_layout()
+    if path is not None:
+        save_figure(fig, path, provenance=provenance)
+    return fig
+
+
+def plot_local_ablation(rows: list[dict], paper: list[dict], path=None, provenance: dict | None = None):
+    """SR and time against obstacles, with and without local planning (Table ``ablation3``): ours
+    solid, the paper's dashed.
+
+    Parameters
+    ----------
+    rows : list of dict
+        :func:`lognav.eval.robot_tables.local_rows`.
+    paper : list of dict
+        The paper's rows (``artifact("ablation3")["rows"]``) by obstacle count.
+    """
+    import matplotlib.pyplot as plt
+
+    fig, (ax_sr, ax_t) = plt.subplots(1, 2, figsize=(8.0, 3.2))
+    for label, title, color in (("lognav", "LOG-Nav", "#3b75af"), ("without_local_planning", "w/o local planning", "#d0743c")):
+        x = [r["obstacles"] for r in rows]
+        ax_sr.plot(x, [_fraction(r[f"{label}_sr"]) if r[f"{label}_sr"] else np.nan for r in rows], "-o", color=color,
+                   label=f"{title} (ours)")
+        ax_sr.plot([p["obstacles"] for p in paper], [_fraction(p[label]["sr"]) for p in paper], "--", color=color,
+                   label=f"{title} (paper)")
+        ax_t.plot(x, [r[f"{label}_time_s"] if r[f"{label}_time_s"] is not None else np.nan for r in rows], "-o",
+                  color=color)
+        ax_t.plot([p["obstacles"] for p in paper], [p[label]["time_cost_s"] for p in paper], "--", color=color)
+    ax_sr.set_xlabel("obstacles placed after mapping")
+    ax_sr.set_ylabel("SR")
+    ax_sr.set_ylim(0, 1.05)
+    ax_sr.legend(fontsize=7)
+    ax_t.set_xlabel("obstacles placed after mapping")
+    ax_t.set_ylabel("time of the successful runs [s]")
+    fig.tight_layout()
+    if path is not None:
+        save_figure(fig, path, provenance=provenance)
+    return fig
+
+
+__all__ = ["plot_distance_ablation", "plot_local_ablation", "plot_real_table", "plot_sim_table"]
