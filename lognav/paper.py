@@ -40,6 +40,7 @@ QUICK_PARAMETERS = {
     "02_navigation_episode": {"n_rooms": 4, "width": 160, "height": 120, "field_steps": 40, "replay": False, "goal": "bed"},
     "03_tab_sim": {"profile": "smoke"},
     "04_tab_real": {"profile": "smoke"},
+    "06_tab_runs": {"profile": "smoke"},
     "07_fig_ablation_global": {"profile": "smoke"},
     "08_tab_ablation_local": {"profile": "smoke"},
 }
@@ -55,6 +56,9 @@ NOTEBOOK_HEADLINES = {
                    + _table_figures(("lognav",), ("objectnav", "instancenav_text", "instancenav_image"), 0.03)),
     "04_tab_real": ("tab_real.json", tuple(Figure(f"figures.{t}_{g}_sr", 0.2) for t in ("chair", "sink", "couch")
                                            for g in ("text", "image"))),
+    "06_tab_runs": ("tab_runs.json", tuple(Figure(f"figures.{m}_spl@{n}", 0.05) for m in ("cow", "vlfm", "pixnav", "l3mvn",
+                                                                                       "esc", "lognav")
+                                           for n in (1, 10, 20, 30, 60))),
     "08_tab_ablation_local": ("tab_ablation_local.json",
                               tuple(Figure(f"figures.{p}_{n}_success", 2) for p in ("without_local_planning", "lognav")
                                     for n in range(4))),

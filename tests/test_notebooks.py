@@ -59,6 +59,10 @@ NOTEBOOKS = {
                     "tab_ablation_local.png": 10_000},
         "check": "check_robot_table",
     },
+    "06_tab_runs.ipynb": {
+        "outputs": {"tab_runs.csv": 100, "tab_runs.md": 400, "tab_runs.json": 300, "tab_runs.png": 10_000},
+        "check": "check_tab_runs",
+    },
     "07_fig_ablation_global.ipynb": {
         "outputs": {"fig_ablation_global.csv": 100, "fig_ablation_global.md": 300, "fig_ablation_global.json": 300,
                     "fig_ablation_global.png": 10_000},
@@ -81,6 +85,18 @@ def check_robot_table(out_dir: Path) -> None:
     else:
         assert all(r["lognav_trials"] == r["without_local_planning_trials"] == 1 for r in data["rows"])
     assert "10/10" in (out_dir / f"{name}.md").read_text()  # the paper's, cited beside ours
+
+
+def check_tab_runs(out_dir: Path) -> None:
+    """Every method's SPL@n read back, in range, the paper's rows beside ours."""
+    import csv
+
+    rows = {r["method"]: r for r in csv.DictReader((out_dir / "tab_runs.csv").open())}
+    assert set(rows) == {"cow", "esc"}
+    for r in rows.values():
+        assert all(0.0 <= float(r[k]) <= float(r[k.replace("spl", "sr")]) <= 1.0 for k in r if k.startswith("spl@"))
+    assert rows["esc"]["keeps_map"] == "True" and rows["cow"]["keeps_map"] == "False"
+    assert "- / 0.083" in (out_dir / "tab_runs.md").read_text()  # the paper's LOG-Nav SPL@1, cited (not run here)
 
 
 def check_fig_ablation_global(out_dir: Path) -> None:

@@ -43,6 +43,10 @@ class SemanticFrontierConfig(CowConfig):
     merge_radius: float = 0.75
     """A recognition this close (planar) [m] to one of the same category already in the map is the
     same object."""
+    keep_map: bool = False
+    """Keep the occupancy and semantic maps from one episode to the next (Table ``additional_exp``:
+    L3MVN and ESC keep theirs across the tasks in a house); a target recognised before is driven to
+    without exploring first. False: every episode starts with no map (Table ``exp_sim``)."""
 
 
 def _softmax(z: np.ndarray, temperature: float) -> np.ndarray:
@@ -189,6 +193,37 @@ class SemanticFrontierPolicy(CowPolicy):
         super()._new_episode()
         self.semantic = SemanticMap(self.encoder, self.cow, self.texts)
         self.frontier_values: list[float] = []  # the value of every frontier chosen, in order
+        self.remembered = False  # the episode's target came from the kept semantic map
+
+    def set_goal(self, goal) -> None:
+        super().set_goal(goal)
+        self.goal_k = goal_category(self.encoder, goal.text, self.texts.categories, self.cow.same_text_cos)
+
+    _KEPT = ("occ", "semantic", "dead", "bumped", "bad_goals", "failed_targets")
+    """What ``keep_map`` carries from one episode to the next (the explorer's map and its memory of
+    frontiers given up on, the semantic map)."""
+
+    def reset(self, first) -> None:
+        kept = {k: getattr(self, k) for k in self._KEPT} if self.cow.keep_map and self.pose is not None else None
+        super().reset(first)
+        if kept is None:
+            return
+        for k, v in kept.items():
+            setattr(self, k, v)
+        # a target of the goal's category already on the semantic map: go there first
+        if self.goal_k is not None and len(self.semantic):
+            known = np.flatnonzero(self.semantic.category == self.goal_k)
+            if len(known):
+                j = known[np.argmin(np.linalg.norm(self.semantic.xy[known] - first.pose.xy, axis=1))]
+                self.target = np.array([[self.semantic.xy[j, 0], self.semantic.xy[j, 1], 0.4]])
+                self.target_confidence = float(self.semantic.confidence[j])
+                self.remembered = True
+
+    def detect(self, obs):
+        conf, points = super().detect(obs)
+        if self.remembered and conf < self.target_confidence:
+            return 0.0, None  # a weaker detection does not replace what the kept map knows
+        return conf, points
 
     def observe(self, obs, segments, embeddings, p_world, valid) -> None:
         self.semantic.add(segments, embeddings, p_world, valid)

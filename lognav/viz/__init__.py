@@ -19,7 +19,7 @@ from .memory_views import (
     semantic_colors,
 )
 from .meshcat_view import SceneViewer, save_static_html, static_html
-from .tables import plot_distance_ablation, plot_local_ablation, plot_real_table, plot_sim_table
+from .tables import plot_distance_ablation, plot_local_ablation, plot_real_table, plot_sim_table, plot_task_runs
 from .topdown import (
     CATEGORY_COLORS,
     ROOM_COLORS,
@@ -33,6 +33,7 @@ __all__ = [
     "plot_local_ablation",
     "plot_real_table",
     "plot_sim_table",
+    "plot_task_runs",
     "CATEGORY_COLORS", "ROOM_COLORS", "ChromiumNotFoundError", "SceneViewer", "field_point_cloud_html",
     "find_chromium", "image_stats", "is_blank", "plot_graph", "plot_observation", "plot_occupancy", "plot_query",
     "plot_topdown", "save_figure", "save_static_html", "screenshot_html", "screenshot_url", "semantic_colors", "static_html",

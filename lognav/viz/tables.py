@@ -158,4 +158,28 @@ def plot_local_ablation(rows: list[dict], paper: list[dict], path=None, provenan
     return fig
 
 
-__all__ = ["plot_distance_ablation", "plot_local_ablation", "plot_real_table", "plot_sim_table"]
+def plot_task_runs(rows: list[dict], path=None, provenance: dict | None = None):
+    """SPL@n against n, a line per method (solid: keeps its map; dashed: starts every task afresh).
+
+    Parameters
+    ----------
+    rows : list of dict
+        :func:`lognav.eval.task_runs.spl_at`.
+    """
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5.0, 3.4))
+    for r in rows:
+        ns = sorted(int(k.split("@")[1]) for k in r if k.startswith("spl@"))
+        ax.plot(ns, [r[f"spl@{n}"] for n in ns], "-o" if r["keeps_map"] else "--o", label=r["method"])
+    ax.set_xlabel("tasks in the house (n)")
+    ax.set_ylabel("SPL@n (mean over tasks 1..n)")
+    ax.set_ylim(0, 1)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    if path is not None:
+        save_figure(fig, path, provenance=provenance)
+    return fig
+
+
+__all__ = ["plot_distance_ablation", "plot_local_ablation", "plot_real_table", "plot_sim_table", "plot_task_runs"]
