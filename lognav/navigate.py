@@ -16,7 +16,7 @@ import numpy as np
 from .agent.backends import make_backend
 from .agent.loop import Instruction, NavigationAgent, TaskInterrupted
 from .encoders import load_encoder
-from .errors import LognavError
+from .errors import LognavError, UsageError
 from .io.atomic import atomic_write_text, deferred_interrupt
 from .memory.query import GoalQuery
 from .memory.topology import TopoGraph
@@ -163,6 +163,34 @@ def navigate_task(scene, text: str = "", image=None, point=None, backend: str = 
         atomic_write_text(out / f"{prefix}task.json", json.dumps(summary, indent=1, default=str))
     summary.update(graph=graph, occupancy=bundle.occupancy, ego_views=views)
     return summary
+
+
+def navigation_examples(houses, goals, out_dir="paper_results", width: int = 320, height: int = 240,
+                        field_steps: int | None = None, seed: int = 0, prefix: str = "05_", progress: bool = True) -> list:
+    """One task per house (the paper's navigation figure): procedural house ``houses[k]`` (``rows``
+    seed), text goal ``goals[k]``, the map of a ``width`` x ``height`` exploration (cached), the rules
+    backend and the learned planner; each task's files are written with ``prefix`` and its index.
+
+    Raises
+    ------
+    UsageError
+        ``houses`` and ``goals`` of different lengths, or empty.
+    """
+    from dataclasses import replace
+
+    from .explore.config import ExplorationConfig
+    from .memory.mapping import MappingConfig
+    from .scenes.generators import generate
+
+    houses, goals = list(houses), list(goals)
+    if not houses or len(houses) != len(goals):
+        raise UsageError(f"give one goal per house: {len(houses)} houses, {len(goals)} goals")
+    mapping = MappingConfig()
+    if field_steps is not None:
+        mapping = replace(mapping, field=replace(mapping.field, steps=int(field_steps)))
+    return [navigate_task(generate(int(h), "rows"), text=g, out_dir=out_dir, seed=seed, replay=False,
+                          exploration=ExplorationConfig(width=width, height=height), mapping=mapping,
+                          prefix=f"{prefix}{k}_", progress=progress) for k, (h, g) in enumerate(zip(houses, goals))]
 
 
 def task_title(goal: str, result) -> str:

@@ -40,6 +40,7 @@ QUICK_PARAMETERS = {
     "02_navigation_episode": {"n_rooms": 4, "width": 160, "height": 120, "field_steps": 40, "replay": False, "goal": "bed"},
     "03_tab_sim": {"profile": "smoke"},
     "04_tab_real": {"profile": "smoke"},
+    "05_fig_navigation": {"houses": [10000], "goals": ["bed"], "width": 160, "height": 120, "field_steps": 40},
     "06_tab_runs": {"profile": "smoke"},
     "07_fig_ablation_global": {"profile": "smoke"},
     "08_tab_ablation_local": {"profile": "smoke"},

@@ -59,6 +59,9 @@ NOTEBOOKS = {
                     "tab_ablation_local.png": 10_000},
         "check": "check_robot_table",
     },
+    "05_fig_navigation.ipynb": {
+        "outputs": {"05_fig_navigation.png": 20_000, "05_0_task.json": 500, "05_0_plan_topdown.png": 15_000},
+    },
     "06_tab_runs.ipynb": {
         "outputs": {"tab_runs.csv": 100, "tab_runs.md": 400, "tab_runs.json": 300, "tab_runs.png": 10_000},
         "check": "check_tab_runs",

@@ -158,3 +158,45 @@ def plot_ego_views(views):
         plot_local_plan(v["depth"], v["keypoints_robot"], v["intrinsics"], fear=v["fear"], ax=ax)
         ax.set_title(f"step {v['step']}: fear {v['fear']:.2f}", fontsize=8)
     return fig
+
+
+def plot_navigation_results(tasks, views_per_task: int = 3, path=None, provenance: dict | None = None):
+    """The paper's navigation figure: per task a row, its global plan over G (left) and local plans
+    on its ego depth views (right).
+
+    Parameters
+    ----------
+    tasks : list of dict
+        :func:`lognav.navigate.navigate_task` results.
+    views_per_task : int
+        Ego views shown per task (evenly spread over those recorded).
+    path : path, optional
+        Also saved there (PNG, atomically).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from matplotlib.figure import Figure
+
+    from .topdown import save_figure
+
+    cols = 1 + views_per_task
+    fig = Figure(figsize=(3.3 * cols, 3.2 * len(tasks)))
+    for row, task in enumerate(tasks):
+        ax = fig.add_subplot(len(tasks), cols, row * cols + 1)
+        result = task["result"]
+        goal = task["provenance"]["config"]["goal"]
+        plot_plan(task["graph"], task["occupancy"], result["plans"], path=np.asarray(task["path"]), p_end=result["p_end"],
+                  ax=ax, title=f"{goal}: {result['outcome']}", legend=row == 0, title_width=40)
+        views = task["ego_views"]
+        picks = np.unique(np.linspace(0, len(views) - 1, views_per_task).round().astype(int)) if views else []
+        for k, i in enumerate(picks):
+            v = views[i]
+            ax = fig.add_subplot(len(tasks), cols, row * cols + 2 + k)
+            plot_local_plan(v["depth"], v["keypoints_robot"], v["intrinsics"], fear=v["fear"], ax=ax)
+            ax.set_title(f"step {v['step']}: fear {v['fear']:.2f}", fontsize=8)
+    fig.tight_layout()
+    if path is not None:
+        save_figure(fig, path, provenance=provenance)
+    return fig
