@@ -91,6 +91,12 @@ def test_the_summary_pools_suites_and_the_markdown_sets_ours_beside_the_paper():
     assert all(r["cited"] and r["n"] is None for r in cited_rows())
 
 
+def test_a_table_whose_methods_take_none_of_its_tasks_says_so(tmp_path):
+    config = SimTableConfig(methods=("cow",), tasks=("instancenav_image",), episodes_per_task=1, workers=1)
+    with pytest.raises(UsageError, match=r"none of the methods \['cow'\] takes any of the tasks"):
+        run_sim_table(config, out_dir=tmp_path, cache_dir=tmp_path, progress=False, houses=[("mine", chair_room())])
+
+
 def test_records_keys_differ_by_method_and_harness_and_are_stable():
     h = HarnessConfig(tasks=("objectnav",))
     assert records_key("cow", h) == records_key("cow", h) != records_key("esc", h)

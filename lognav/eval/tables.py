@@ -204,7 +204,9 @@ def run_records(config: SimTableConfig, cache_dir=None, progress: bool = True, h
         for suite, scene in scenes:
             jobs.append((method, scene, str(folder / f"{scene.name}-{_scene_digest(scene)}.jsonl"), harness, str(root)))
             suites.append(suite)
-    # the LOG-Nav maps first, one house per process (each map is cached for the episodes after it)
+    if not jobs:
+        raise UsageError(f"none of the methods {list(config.methods)} takes any of the tasks {list(config.tasks)}; "
+                         "give a task they take (lognav.baselines.get_method(name).tasks)")
     results = in_processes(_house_job, jobs, workers=config.workers, desc="tab_sim houses", progress=progress)
     records = []
     for suite, house_records in zip(suites, results):
