@@ -67,23 +67,43 @@ ROWS: tuple[Row, ...] = (
     Row("homes: rooms P / R, doors P / R", "topology",
         ("figures.homes_room_precision", "figures.homes_room_recall", "figures.homes_door_precision",
          "figures.homes_door_recall")),
-    Row("image tower zero-shot / instance top-1", "encoders", ("figures.zero_shot_accuracy", "figures.instance_top1")),
-    Row("local planner driven: collision-free / reached, learned vs A*", "planner",
-        ("figures.learned_driven_collision_free", "figures.learned_driven_reached",
-         "figures.astar_driven_collision_free", "figures.astar_driven_reached")),
-    Row("exploration coverage mean / min", "exploration",
-        ("figures.lognav_coverage_mean", "figures.lognav_coverage_min")),
     Row("changed houses: arrived / error reported", "changes", ("figures.all_arrived", "figures.all_error_reported")),
+    Row("Table exp_sim, one harness: ObjectNav SPL, LOG-Nav", "tab_sim", ("figures.lognav_objectnav_spl",),
+        ("paper.lognav_objectnav_spl",)),
+    Row("... ObjectNav SPL: CoW / L3MVN / ESC / VLFM / PixNav / HOV-SG", "tab_sim",
+        tuple(f"figures.{m}_objectnav_spl" for m in ("cow", "l3mvn", "esc", "vlfm", "pixnav", "hovsg")),
+        tuple(f"paper.{m}_objectnav_spl" for m in ("cow", "l3mvn", "esc", "vlfm", "pixnav", "hovsg"))),
+    Row("... InstanceNav (text) SPL: LOG-Nav / CoW / ESC", "tab_sim",
+        tuple(f"figures.{m}_instancenav_text_spl" for m in ("lognav", "cow", "esc")),
+        tuple(f"paper.{m}_instancenav_text_spl" for m in ("lognav", "cow", "esc"))),
+    Row("Table exp_real (Husky in pybullet), SR: chair / sink / sofa, text / image", "tab_real",
+        tuple(f"figures.{t}_{g}_sr" for t in ("chair", "sink", "couch") for g in ("text", "image")),
+        tuple(f"ref:exp_real.rows.{i}.sr" for i in range(6))),
+    Row("Table ablation3 (pybullet), 3 obstacles: time [s] w/o local planning / LOG-Nav", "tab_ablation_local",
+        ("figures.without_local_planning_3_time_s", "figures.lognav_3_time_s"),
+        ("ref:ablation3.rows.3.without_local_planning.time_cost_s", "ref:ablation3.rows.3.lognav.time_cost_s")),
+    Row("Table additional_exp, LOG-Nav SPL@1 / SPL@60 in one house", "tab_runs",
+        ("figures.lognav_spl@1", "figures.lognav_spl@60"),
+        ("ref:additional_exp.rows.4.spl.1", "ref:additional_exp.rows.4.spl.60")),
 )
 
 
-def lookup(data: dict, dotted: str):
+def lookup(data, dotted: str):
+    """``data["a"]["b"]`` for ``"a.b"`` (a list indexed by a number); a key ``"ref:..."`` looks into
+    the paper's cited reference data (``data/paper_reference.json``, its ``artifacts``)."""
+    if dotted.startswith("ref:"):
+        from .eval.reference import load_reference
+
+        data, dotted = load_reference()["artifacts"], dotted[4:]
     for part in dotted.split("."):
-        data = data[part]
+        data = data[int(part)] if isinstance(data, list) else data[part]
+    if isinstance(data, list) and len(data) == 2:  # the paper's "k/n" counts
+        return data[0] / data[1]
     return data
 
 
-NOTEBOOK_TABLES = {"tab_sim": "03_tab_sim", "fig_ablation_global": "07_fig_ablation_global"}
+NOTEBOOK_TABLES = {"tab_sim": "03_tab_sim", "tab_real": "04_tab_real", "tab_runs": "06_tab_runs",
+                   "fig_ablation_global": "07_fig_ablation_global", "tab_ablation_local": "08_tab_ablation_local"}
 """Tables written by notebooks (``paper_results/NAME.json``) -> the notebook; a row's ``bench``
 may name one of them."""
 
@@ -104,7 +124,9 @@ def _load(bench_dir: Path, name: str) -> dict:
 
 
 def _fmt(value) -> str:
-    return value[1:] if isinstance(value, str) and value.startswith("=") else f"{float(value):.3f}"
+    if isinstance(value, str) and value.startswith("="):
+        return value[1:]
+    return f"{float(value):.1f}" if abs(float(value)) >= 10 else f"{float(value):.3f}"
 
 
 def render(repo_root: Path | str = REPO_ROOT) -> str:

@@ -50,9 +50,11 @@ def encoder():
 
 
 def _run_cow(scene, start, text, encoder, config=None):
+    """One CoW episode, by default with CoW's default config (the shipped TUNE choice, threshold
+    0.7, is stricter than these toy rooms' bed passes)."""
     grid = NavGrid(scene)
     env = FrameLimitEnv(scene, CAMERA, grid=grid)
-    cow = get_method("cow").factory(HouseContext(scene.name, CAMERA, encoder, config=config))
+    cow = get_method("cow").factory(HouseContext(scene.name, CAMERA, encoder, config=config or CowConfig()))
     report = run_episode(cow, env, Goal("objectnav", text, any_instance=True), start)
     distance = GoalGeometry(grid).distance(env.true_path[-1], [1])
     return cow, report, distance, env

@@ -9,10 +9,10 @@ from test_baselines import CAMERA, chair_room, two_rooms
 
 from lognav.baselines import Goal, HouseContext, get_method
 from lognav.baselines import commonsense
-from lognav.baselines.esc import EscPolicy
-from lognav.baselines.l3mvn import L3mvnPolicy
+from lognav.baselines.esc import EscConfig, EscPolicy
+from lognav.baselines.l3mvn import L3mvnConfig, L3mvnPolicy
 from lognav.baselines.semantic_frontier import goal_room
-from lognav.baselines.vlfm import VlfmPolicy
+from lognav.baselines.vlfm import VlfmConfig, VlfmPolicy
 from lognav.categories import OBJECT_CATEGORIES, REGION_TYPES
 from lognav.errors import UsageError
 from lognav.eval.episodes import GoalGeometry
@@ -24,6 +24,7 @@ from lognav.sim.env import Look
 from lognav.sim.robot import Pose2D
 
 PEERS = ("l3mvn", "esc", "vlfm")
+DEFAULTS = {"l3mvn": L3mvnConfig, "esc": EscConfig, "vlfm": VlfmConfig}
 
 
 @pytest.fixture(scope="module")
@@ -34,9 +35,11 @@ def encoder():
 
 
 def _run(name, scene, start, text, encoder, instance=1):
+    """One episode with the peer's default config (the shipped TUNE choice, threshold 0.7, is
+    stricter than these toy rooms' bed passes: its crops score 0.6-0.7)."""
     grid = NavGrid(scene)
     env = FrameLimitEnv(scene, CAMERA, grid=grid)
-    policy = get_method(name).factory(HouseContext(scene.name, CAMERA, encoder))
+    policy = get_method(name).factory(HouseContext(scene.name, CAMERA, encoder, config=DEFAULTS[name]()))
     report = run_episode(policy, env, Goal("objectnav", text, any_instance=True), start)
     return policy, report, GoalGeometry(grid).distance(env.true_path[-1], [instance]), env
 

@@ -210,9 +210,10 @@ class SemanticFrontierPolicy(CowPolicy):
             return
         for k, v in kept.items():
             setattr(self, k, v)
-        # a target of the goal's category already on the semantic map: go there first
+        # a target of the goal's category already on the semantic map, recognised as surely as the
+        # stop rule asks of a detection (a weaker recognition would never have stopped the robot)
         if self.goal_k is not None and len(self.semantic):
-            known = np.flatnonzero(self.semantic.category == self.goal_k)
+            known = np.flatnonzero((self.semantic.category == self.goal_k) & (self.semantic.confidence >= self.cow.threshold))
             if len(known):
                 j = known[np.argmin(np.linalg.norm(self.semantic.xy[known] - first.pose.xy, axis=1))]
                 self.target = np.array([[self.semantic.xy[j, 0], self.semantic.xy[j, 1], 0.4]])

@@ -304,8 +304,8 @@ def _csv(rows: list[dict], columns) -> str:
     return buf.getvalue()
 
 
-EPISODE_COLUMNS = ("method", "suite", "scene", "task", "episode_id", "goal", "success", "spl", "spl_grid",
-                   "path_length_m", "shortest_length_m", "frames", "outcome", "failure", "reason")
+EPISODE_COLUMNS = ("method", "suite", "scene", "task", "episode_id", "goal", "success", "failure_cause", "p_end_correct",
+                   "spl", "spl_grid", "path_length_m", "shortest_length_m", "frames", "outcome", "failure", "reason")
 
 
 def run_sim_table(config: SimTableConfig | None = None, out_dir="paper_results", cache_dir=None,
