@@ -76,7 +76,7 @@ ROWS: tuple[Row, ...] = (
     Row("... InstanceNav (text) SPL: LOG-Nav / CoW / ESC", "tab_sim",
         tuple(f"figures.{m}_instancenav_text_spl" for m in ("lognav", "cow", "esc")),
         tuple(f"paper.{m}_instancenav_text_spl" for m in ("lognav", "cow", "esc"))),
-    Row("Table exp_real (Husky in pybullet), SR: chair / sink / sofa, text / image", "tab_real",
+    Row("Table exp_real (Husky in pybullet), SR: chair, sink, sofa (text / image each)", "tab_real",
         tuple(f"figures.{t}_{g}_sr" for t in ("chair", "sink", "couch") for g in ("text", "image")),
         tuple(f"ref:exp_real.rows.{i}.sr" for i in range(6))),
     Row("Table ablation3 (pybullet), 3 obstacles: time [s] w/o local planning / LOG-Nav", "tab_ablation_local",
