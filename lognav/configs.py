@@ -12,14 +12,23 @@ from dataclasses import replace
 
 from .agent.loop import AgentLoopConfig
 from .baselines.cow import CowConfig
+from .baselines.esc import EscConfig
+from .baselines.hovsg import HovsgConfig
+from .baselines.l3mvn import L3mvnConfig
 from .baselines.lognav_agent import VARIANTS as LOGNAV_VARIANTS
 from .baselines.lognav_agent import LogNavConfig
+from .baselines.pixnav import PixNavConfig
+from .baselines.semantic_frontier import SemanticFrontierConfig
+from .baselines.vlfm import VlfmConfig
 from .embodiment import EMBODIMENT, Embodiment
 from .encoders.crops import CropConfig
 from .encoders.image_tower import TowerConfig
 from .encoders.train import ZERO_SHOT_WITHHELD, TrainConfig
 from .eval.harness import HarnessConfig
+from .eval.robot_tables import RobotTableConfig
 from .eval.runner import RunnerConfig
+from .eval.tables import SimTableConfig
+from .eval.task_runs import TaskRunsConfig
 from .explore.config import ExplorationConfig
 from .memory.alternatives import AlternativesConfig
 from .memory.field import FieldConfig
@@ -95,6 +104,15 @@ DEFAULTS = {
     "harness": HarnessConfig(),
     "lognav_method": LogNavConfig(),
     "cow": CowConfig(),
+    "semantic_frontier": SemanticFrontierConfig(),
+    "l3mvn": L3mvnConfig(),
+    "esc": EscConfig(),
+    "vlfm": VlfmConfig(),
+    "pixnav": PixNavConfig(),
+    "hovsg": HovsgConfig(),
+    "tab_sim": SimTableConfig(),
+    "robot_tables": RobotTableConfig(),
+    "tab_runs": TaskRunsConfig(),
     "physics": PhysicsConfig(),
     "agent": AgentConfig(),
     "house": HouseConfig(),
@@ -121,7 +139,8 @@ CONFIG_TYPES = (Embodiment, AgentConfig, HouseConfig, HomeConfig, CameraConfig, 
                 FloorEvidenceConfig, RoomSegConfig,
                 TopologyConfig, MappingConfig, FieldConfig, QueryConfig, AlternativesConfig, CropConfig, TowerConfig, TrainConfig,
                 GlobalPlanConfig, LocalPlannerConfig, LocalTrainConfig, ClassicalPlannerConfig, ExecutorConfig,
-                AgentLoopConfig, RunnerConfig, PhysicsConfig, HarnessConfig, LogNavConfig, CowConfig)
+                AgentLoopConfig, RunnerConfig, PhysicsConfig, HarnessConfig, LogNavConfig, CowConfig, SemanticFrontierConfig,
+                L3mvnConfig, EscConfig, VlfmConfig, PixNavConfig, HovsgConfig, SimTableConfig, RobotTableConfig, TaskRunsConfig)
 """Every config dataclass of the package (``tests/test_configs.py`` checks none is missing)."""
 
 

@@ -10,6 +10,7 @@ from lognav.io.atomic import atomic_write_text, deferred_interrupt
 
 
 def test_a_sigint_inside_the_block_is_raised_when_it_ends(tmp_path):
+    before = signal.getsignal(signal.SIGINT)  # SIG_IGN where the runner was started in the background
     written = []
     with pytest.raises(KeyboardInterrupt):
         with deferred_interrupt() as block:
@@ -18,7 +19,7 @@ def test_a_sigint_inside_the_block_is_raised_when_it_ends(tmp_path):
             atomic_write_text(tmp_path / "a.txt", "all of it")
             written.append(block.interrupted)
     assert written == [True] and (tmp_path / "a.txt").read_text() == "all of it"
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler, "the previous handler is back"
+    assert signal.getsignal(signal.SIGINT) is before, "the previous handler is back"
 
 
 def test_a_block_without_sigint_raises_nothing():

@@ -17,6 +17,12 @@ import pytest
 HOUSE_SEED, HOUSE_ROOMS, GOAL = 10000, 4, "bed"  # the notebook's small house (tests/test_notebooks.py)
 
 
+def _default_sigint():
+    """In the child: Ctrl-C as in a terminal, even when the test runner was started in the
+    background (which leaves SIGINT ignored, and children inherit that)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def lognav(*args, timeout=600, **kwargs):
     return subprocess.run([sys.executable, "-m", "lognav.cli", *map(str, args)], capture_output=True, text=True,
                           timeout=timeout, **kwargs)
@@ -225,7 +231,7 @@ def test_a_broken_server_is_visible_and_the_rules_finish_the_task(changed_house,
 def test_ctrl_c_during_mapping_exits_130_without_a_traceback(tmp_path):
     env = {**os.environ, "LOGNAV_CACHE": str(tmp_path / "cache")}  # nothing cached: mapping really runs
     proc = subprocess.Popen([sys.executable, "-m", "lognav.cli", "map", "homes:10001", "-o", str(tmp_path / "m")],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+                            preexec_fn=_default_sigint, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     time.sleep(12.0)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=120)
@@ -244,7 +250,7 @@ def test_ctrl_c_during_a_task_exits_130_and_writes_its_files(changed_house, tmp_
         proc = subprocess.Popen([sys.executable, "-m", "lognav.cli", "navigate", str(scene), GOAL, "--map", str(bundle),
                                  "--out", str(out), "--no-replay", "--backend", "openai", "--timeout", "30",
                                  "--llm-url", f"http://127.0.0.1:{server.server_address[1]}"],
-                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                                preexec_fn=_default_sigint, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         err = []
         for line in proc.stderr:
             err.append(line)
