@@ -9,7 +9,8 @@ from lognav.baselines.cow import CowConfig
 from lognav.baselines.params import tuned_config, with_params
 from lognav.baselines.pixnav import PixNavConfig
 from lognav.errors import UsageError
-from lognav.eval.peer_tuning import SEARCH, SHARED_THRESHOLD, TUNE_HOUSES, _config_class, score
+from lognav.baselines.params import config_class
+from lognav.eval.peer_tuning import SEARCH, SHARED_THRESHOLD, TUNE_HOUSES, score
 from lognav.seeds import split_of
 
 
@@ -32,7 +33,7 @@ def test_a_peer_starts_from_the_chosen_parameters_and_defaults_without_a_choice(
 def test_the_search_runs_on_tune_houses_only_and_every_searched_name_exists():
     assert all(split_of(s) == "tune" for s in TUNE_HOUSES["procedural_seeds"] + TUNE_HOUSES["home_seeds"])
     for method, grid in SEARCH.items():
-        config = _config_class(method)()
+        config = config_class(method)()
         for name, values in grid.items():
             assert with_params(config, {name: values[0]}) == config  # the default is tried first
         if method in SHARED_THRESHOLD:

@@ -34,7 +34,7 @@ import numpy as np
 
 from . import HouseContext, commonsense
 from .params import tuned_config
-from .semantic_frontier import SemanticFrontierConfig, SemanticFrontierPolicy, goal_category, goal_room
+from .semantic_frontier import SemanticFrontierConfig, SemanticFrontierPolicy, goal_room
 
 NAME = "esc"
 TASKS = ("objectnav", "instancenav_text")
@@ -63,7 +63,6 @@ class EscPolicy(SemanticFrontierPolicy):
 
     def set_goal(self, goal) -> None:
         super().set_goal(goal)
-        self.goal_k = goal_category(self.encoder, goal.text, self.texts.categories, self.cow.same_text_cos)
         self.goal_r = None if goal.any_instance else goal_room(goal.text)
 
     def frontier_value(self, goal) -> float:

@@ -45,9 +45,20 @@ def _chosen(path: str) -> dict:
     return {k: v["chosen"] for k, v in json.loads(p.read_text()).get("methods", {}).items()}
 
 
+def config_class(name: str):
+    """The config dataclass of registered method ``name`` (the ``...Config`` its module defines)."""
+    import importlib
+
+    from . import get_method
+
+    module = importlib.import_module(get_method(name).factory.__module__)
+    return next(v for k, v in vars(module).items() if k.endswith("Config") and isinstance(v, type)
+                and v.__module__ == module.__name__)
+
+
 def tuned_config(name: str, config_class, path=None):
     """``config_class()`` with the parameters chosen for method ``name`` on TUNE houses applied."""
     return with_params(config_class(), _chosen(str(path or PARAMS_PATH)).get(name, {}))
 
 
-__all__ = ["PARAMS_PATH", "tuned_config", "with_params"]
+__all__ = ["PARAMS_PATH", "config_class", "tuned_config", "with_params"]

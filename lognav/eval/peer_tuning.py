@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from ..baselines import get_method
-from ..baselines.params import PARAMS_PATH, with_params
+from ..baselines.params import PARAMS_PATH, config_class, with_params
 from ..io.atomic import atomic_write_text
 from ..io.cache import cache_root
 from ..provenance import provenance
@@ -67,18 +67,8 @@ def tune_scenes():
 
 
 def _job(method, scene, records_path, harness, cache_dir, params):
-    config = with_params(_config_class(method)(), params)  # the defaults with this candidate's values
+    config = with_params(config_class(method)(), params)  # the defaults with this candidate's values
     return run_method(method, scene, records_path, harness, method_config=config, cache_dir=cache_dir, progress=False)
-
-
-def _config_class(method: str):
-    """The peer's config dataclass (its module's ``make`` passes ``tuned_config(NAME, Class)``)."""
-    import importlib
-
-    module = importlib.import_module(get_method(method).factory.__module__)
-    classes = [v for k, v in vars(module).items() if k.endswith("Config") and isinstance(v, type)
-               and v.__module__ == module.__name__]
-    return classes[0]
 
 
 def score(records: list[dict]) -> float:

@@ -40,7 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from ..baselines import HouseContext, get_method
-from ..baselines.params import tuned_config, with_params
+from ..baselines.params import config_class, tuned_config, with_params
 from ..determinism import torch_threads
 from ..encoders import load_encoder
 from ..errors import UsageError
@@ -130,12 +130,7 @@ def _method_config(name: str):
     """The method's config for a sequence: its tuned one, with ``keep_map`` for :data:`KEEPS_MAP`."""
     if name not in KEEPS_MAP:
         return None
-    import importlib
-
-    module = importlib.import_module(get_method(name).factory.__module__)
-    config_class = next(v for k, v in vars(module).items() if k.endswith("Config") and isinstance(v, type)
-                        and v.__module__ == module.__name__)
-    return with_params(tuned_config(name, config_class), {"keep_map": True})
+    return with_params(tuned_config(name, config_class(name)), {"keep_map": True})
 
 
 def sequence_episodes(scene, grid: NavGrid, n: int, seed: int):
